@@ -1,0 +1,103 @@
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+
+#include "core/error.h"
+#include "core/io.h"
+#include "testing/testing.h"
+
+namespace auvkit::core {
+namespace {
+
+std::vector<std::byte> bytes_of(const std::string& s) {
+  std::vector<std::byte> b(s.size());
+  std::memcpy(b.data(), s.data(), s.size());
+  return b;
+}
+
+TEST(FileSink, AppearsUnderFinalNameOnlyAfterCommit) {
+  testing::TempDir dir;
+  const auto path = (dir / "out.auv").string();
+  {
+    auto sink = open_file_sink(path);
+    sink->write("hello", 5);
+    sink->flush();
+    EXPECT_FALSE(std::filesystem::exists(path)) << "final name must not exist before commit";
+    EXPECT_EQ(sink->position(), 5u);
+    sink->commit();
+  }
+  ASSERT_TRUE(std::filesystem::exists(path));
+  EXPECT_EQ(read_file(path), bytes_of("hello"));
+  // No temporary left behind.
+  EXPECT_EQ(std::distance(std::filesystem::directory_iterator(dir.path()), {}), 1);
+}
+
+TEST(FileSink, AbandonedSinkLeavesNoFile) {
+  testing::TempDir dir;
+  const auto path = (dir / "half.auv").string();
+  {
+    auto sink = open_file_sink(path);
+    sink->write("partial", 7);
+  }  // destroyed without commit: a killed or failed run
+  EXPECT_FALSE(std::filesystem::exists(path));
+  EXPECT_TRUE(std::filesystem::is_empty(dir.path()));
+}
+
+TEST(FileSink, CommitKeepsOldFileUntilRename) {
+  testing::TempDir dir;
+  const auto path = (dir / "x").string();
+  write_file_atomic(path, bytes_of("old"));
+  auto sink = open_file_sink(path);
+  sink->write("new!", 4);
+  EXPECT_EQ(read_file(path), bytes_of("old"));
+  sink->commit();
+  EXPECT_EQ(read_file(path), bytes_of("new!"));
+}
+
+TEST(FileSource, RandomAccessAndSequentialAgree) {
+  testing::TempDir dir;
+  const auto path = (dir / "f").string();
+  std::string text;
+  for (int i = 0; i < 100000; ++i) text += static_cast<char>('a' + i % 26);
+  write_file_atomic(path, bytes_of(text));
+  auto src = open_file_source(path);
+  ASSERT_TRUE(src->seekable());
+  EXPECT_EQ(src->size(), text.size());
+  char buf[10];
+  EXPECT_EQ(src->read_at(70000, buf, 10), 10u);
+  EXPECT_EQ(std::string(buf, 10), text.substr(70000, 10));
+  EXPECT_EQ(src->read_at(text.size() - 3, buf, 10), 3u);
+  std::string seq(text.size(), '\0');
+  EXPECT_EQ(read_fully(*src, seq.data(), seq.size()), text.size());
+  EXPECT_EQ(seq, text);
+  EXPECT_EQ(src->read(buf, 10), 0u);
+}
+
+TEST(FileSource, MissingFileNamesThePath) {
+  try {
+    open_file_source("/nonexistent/dir/log.auv");
+    FAIL() << "expected InputError";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("/nonexistent/dir/log.auv"), std::string::npos);
+    EXPECT_EQ(e.file(), "/nonexistent/dir/log.auv");
+  }
+}
+
+TEST(MemorySource, PipeModeRefusesRandomAccess) {
+  auto b = bytes_of("abcdef");
+  MemorySource pipe(b, "pipe", /*seekable=*/false);
+  char c[3];
+  EXPECT_THROW(pipe.read_at(0, c, 3), InputError);
+  EXPECT_EQ(pipe.read(c, 3), 3u);
+  EXPECT_EQ(pipe.position(), 3u);
+}
+
+TEST(InputError, MessageNamesFileOffsetAndRecord) {
+  InputError e("dive.xtf", 4096, "bad packet magic", 12);
+  EXPECT_STREQ(e.what(), "dive.xtf: at byte 4096, record 12: bad packet magic");
+}
+
+}  // namespace
+}  // namespace auvkit::core

@@ -1,0 +1,37 @@
+// Test helpers: locating shared data and the build tree, temporary directories.
+#pragma once
+
+#include <filesystem>
+#include <string>
+
+namespace auvkit::testing {
+
+// ../shared/data of the checkout, or $AUVKIT_SHARED_DATA.
+std::filesystem::path shared_data_dir();
+// Path of a file under the shared data; empty when absent (then the test skips with AUVKIT_SKIP_IF_ABSENT).
+std::filesystem::path shared_data(const std::string& relative);
+std::filesystem::path source_dir();
+std::filesystem::path build_dir();
+// A fresh directory removed when the object dies.
+class TempDir {
+ public:
+  TempDir();
+  ~TempDir();
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+  const std::filesystem::path& path() const { return path_; }
+  std::filesystem::path operator/(const std::string& name) const { return path_ / name; }
+
+ private:
+  std::filesystem::path path_;
+};
+
+}  // namespace auvkit::testing
+
+// Skips the current test, naming the missing file, when shared data is not on this machine.
+#define AUVKIT_REQUIRE_SHARED(path_var, relative)                                              \
+  const auto path_var = ::auvkit::testing::shared_data(relative);                             \
+  if (path_var.empty()) {                                                                     \
+    GTEST_SKIP() << "shared data absent: " << (::auvkit::testing::shared_data_dir() / relative) \
+                 << " (set AUVKIT_SHARED_DATA to the shared/data folder)";                    \
+  }

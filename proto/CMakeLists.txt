@@ -1,0 +1,1 @@
+# message schemas: see proto/CMakeLists.txt (written by the messages work)
