@@ -5,6 +5,7 @@ auvkit_add_module(core KIND LIGHT
     io.cpp
     options.cpp
     progress.cpp
+    sha256.cpp
     summary.cpp
   DEPS nlohmann_json::nlohmann_json Threads::Threads)
 target_compile_definitions(auvkit_core PRIVATE AUVKIT_VERSION="${PROJECT_VERSION}")

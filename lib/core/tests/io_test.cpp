@@ -101,3 +101,40 @@ TEST(InputError, MessageNamesFileOffsetAndRecord) {
 
 }  // namespace
 }  // namespace auvkit::core
+
+#include "core/sha256.h"
+
+namespace auvkit::core {
+namespace {
+
+// FIPS 180-4 example vectors and the value sha256sum prints.
+TEST(Sha256, MatchesPublishedVectors) {
+  EXPECT_EQ(sha256_hex("", 0), "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855");
+  EXPECT_EQ(sha256_hex("abc", 3), "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
+  const std::string two_blocks = "abcdbcdecdefdefgefghfghighijhijkijkljklmklmnlmnomnopnopq";
+  EXPECT_EQ(sha256_hex(two_blocks.data(), two_blocks.size()),
+            "248d6a61d20638b8e5c026930c3e6039a33ce45964ff2167f6ecedd419db06c1");
+  std::string million(1000000, 'a');
+  // Fed in uneven pieces to exercise the block buffering.
+  Sha256 h;
+  for (size_t i = 0; i < million.size();) {
+    size_t n = std::min<size_t>(1 + i % 97, million.size() - i);
+    h.update(million.data() + i, n);
+    i += n;
+  }
+  EXPECT_EQ(h.hex_digest(), "cdc76e5c9914fb9281a1c7e284d73e67f1809a48a497200e046d39ccc7112cd0");
+}
+
+TEST(DigestingSource, HashesWhatWasReadSequentially) {
+  std::string text = "abc";
+  std::vector<std::byte> b(text.size());
+  std::memcpy(b.data(), text.data(), 3);
+  DigestingSource src(std::make_unique<MemorySource>(b, "m", false));
+  char buf[8];
+  while (src.read(buf, 2) > 0) {
+  }
+  EXPECT_EQ(src.hex_digest(), "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
+}
+
+}  // namespace
+}  // namespace auvkit::core
