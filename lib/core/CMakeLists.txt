@@ -7,6 +7,7 @@ auvkit_add_module(core KIND LIGHT
     progress.cpp
     sha256.cpp
     summary.cpp
+    time.cpp
   DEPS nlohmann_json::nlohmann_json Threads::Threads)
 target_compile_definitions(auvkit_core PRIVATE AUVKIT_VERSION="${PROJECT_VERSION}")
 
@@ -15,5 +16,6 @@ if(AUVKIT_BUILD_TESTS)
     SOURCES
       tests/io_test.cpp
       tests/options_test.cpp
+      tests/time_test.cpp
     DEPS auvkit::core)
 endif()
