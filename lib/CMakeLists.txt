@@ -1,7 +1,8 @@
 # One library in modules. Light modules (auv-runner links only these) come first; heavy ones later.
 add_subdirectory(core)
-add_subdirectory(testing)
 add_subdirectory(log)
 add_subdirectory(msg)
 add_subdirectory(geo)
 add_subdirectory(tools)
+# Test and benchmark support (not part of the library).
+add_subdirectory(testing)

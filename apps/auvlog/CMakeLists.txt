@@ -1,1 +1,1 @@
-# auvlog
+auvkit_add_tool(auvlog SOURCES main.cpp DEPS auvkit::tools)

@@ -204,6 +204,11 @@ void OptionValues::set(const std::string& key, const std::string& value, OptionS
   const OptionSpec& s = spec(key);
   std::string err = validate_option(s, value);
   if (!err.empty()) throw UsageError(err);
+  if (s.repeatable) {
+    lists_[key].push_back(value);
+    values_[key] = {value, source};
+    return;
+  }
   auto& slot = values_[key];
   // A config file never overrides the command line, whatever order they were given in.
   if (static_cast<int>(source) < static_cast<int>(slot.second)) return;
@@ -302,6 +307,13 @@ bool OptionValues::get_bool(const std::string& key) const {
   return values_.at(key).first == "true";
 }
 
+std::vector<std::string> OptionValues::get_list(const std::string& key) const {
+  const OptionSpec& s = spec(key);
+  if (!s.repeatable) throw std::logic_error("option " + key + " is not repeatable");
+  auto it = lists_.find(key);
+  return it == lists_.end() ? std::vector<std::string>{} : it->second;
+}
+
 OptionSource OptionValues::source(const std::string& key) const {
   spec(key);
   return values_.at(key).second;
@@ -310,6 +322,11 @@ OptionSource OptionValues::source(const std::string& key) const {
 std::map<std::string, std::string> OptionValues::effective() const {
   std::map<std::string, std::string> out;
   for (const auto& [k, v] : values_) out[k] = v.first;
+  for (const auto& [k, list] : lists_) {
+    std::string joined;
+    for (const auto& x : list) joined += (joined.empty() ? "" : ",") + x;
+    out[k] = joined;
+  }
   return out;
 }
 

@@ -25,6 +25,7 @@ struct OptionSpec {
   std::optional<double> min;  // inclusive bounds for kInt / kDouble
   std::optional<double> max;
   std::vector<std::string> choices;  // for kChoice
+  bool repeatable = false;           // given several times, values accumulate (get_list)
 };
 
 // Where a value came from, lowest to highest precedence.
@@ -68,6 +69,8 @@ class OptionValues {
   int64_t get_int(const std::string& key) const;
   double get_double(const std::string& key) const;
   bool get_bool(const std::string& key) const;
+  // Every value of a repeatable option, in the order given (empty when never given).
+  std::vector<std::string> get_list(const std::string& key) const;
   OptionSource source(const std::string& key) const;
 
   // Every option's effective value, for the output's metadata and --json.
@@ -77,6 +80,7 @@ class OptionValues {
   const OptionSpec& spec(const std::string& key) const;
   const OptionTable* table_;
   std::map<std::string, std::pair<std::string, OptionSource>> values_;
+  std::map<std::string, std::vector<std::string>> lists_;
 };
 
 // Checks `value` against `spec`; returns an error message naming key, value and rule, or empty.

@@ -1,6 +1,11 @@
 #include "testing/testing.h"
 
+#include <sys/wait.h>
+
+#include <cstdio>
 #include <cstdlib>
+#include <fstream>
+#include <sstream>
 #include <random>
 #include <system_error>
 
@@ -22,6 +27,34 @@ std::filesystem::path shared_data(const std::string& relative) {
 
 std::filesystem::path source_dir() { return env_or("AUVKIT_SOURCE_DIR", AUVKIT_SOURCE_DIR_DEFAULT); }
 std::filesystem::path build_dir() { return env_or("AUVKIT_BUILD_DIR", AUVKIT_BUILD_DIR_DEFAULT); }
+
+std::string shell_quote(const std::string& s) {
+  std::string q = "'";
+  for (char c : s) q += (c == '\'') ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
+std::string tool_path(const std::string& name) { return (build_dir() / "bin" / name).string(); }
+
+CommandResult run_command(const std::string& shell_command) {
+  TempDir dir;
+  const auto out_path = dir / "stdout";
+  const auto err_path = dir / "stderr";
+  const std::string full = "bash -c " + shell_quote(shell_command) + " >" + shell_quote(out_path.string()) +
+                           " 2>" + shell_quote(err_path.string()) + " </dev/null";
+  int status = std::system(full.c_str());
+  CommandResult r;
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  auto slurp = [](const std::filesystem::path& p) {
+    std::ifstream in(p, std::ios::binary);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    return ss.str();
+  };
+  r.out = slurp(out_path);
+  r.err = slurp(err_path);
+  return r;
+}
 
 TempDir::TempDir() {
   std::random_device rd;

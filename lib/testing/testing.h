@@ -12,6 +12,18 @@ std::filesystem::path shared_data_dir();
 std::filesystem::path shared_data(const std::string& relative);
 std::filesystem::path source_dir();
 std::filesystem::path build_dir();
+// Runs a shell command (bash -c), capturing standard output and standard error.
+struct CommandResult {
+  int exit_code = -1;
+  std::string out;
+  std::string err;
+};
+CommandResult run_command(const std::string& shell_command);
+// Path of a built tool: build_dir()/bin/<name>.
+std::string tool_path(const std::string& name);
+// Single-quoted for the shell.
+std::string shell_quote(const std::string& s);
+
 // A fresh directory removed when the object dies.
 class TempDir {
  public:

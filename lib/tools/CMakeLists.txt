@@ -1,1 +1,16 @@
-# module tools
+# One run_<tool>() per tool, with its option table; apps/<tool>/main.cpp only calls it.
+auvkit_add_module(tools KIND LIGHT
+  SOURCES
+    auvlog.cpp
+    log_io.cpp
+    log_reader.cpp
+  DEPS auvkit::msg auvkit::log auvkit::core)
+
+if(AUVKIT_BUILD_TESTS)
+  auvkit_add_test(tools_tests
+    SOURCES
+      tests/auvlog_cli_test.cpp
+    DEPS auvkit::tools auvkit::sample_log nlohmann_json::nlohmann_json)
+  # The CLI tests run the built tools.
+  add_dependencies(tools_tests auvlog)
+endif()
