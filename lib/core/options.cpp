@@ -1,5 +1,6 @@
 #include "core/options.h"
 
+#include <cctype>
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
@@ -161,7 +162,9 @@ std::string OptionTable::help_text() const {
         for (const auto& x : s.choices) c += (c.empty() ? "" : "|") + x;
         left += " " + c;
       } else {
-        left += " " + std::string(s.unit.empty() ? type_name(s.type) : s.unit);
+        std::string metavar = s.unit.empty() ? type_name(s.type) : s.unit;
+        for (auto& ch : metavar) ch = static_cast<char>(std::toupper(static_cast<unsigned char>(ch)));
+        left += " " + metavar;
       }
     }
     if (left.size() < 30) left.resize(30, ' ');

@@ -241,8 +241,11 @@ void print_info(const ordered_json& j) {
   std::printf("file:         %s\n", j["file"].get<std::string>().c_str());
   std::printf("size:         %s (%llu bytes)\n", human_bytes(j["size_bytes"]).c_str(),
               static_cast<unsigned long long>(j["size_bytes"].get<uint64_t>()));
-  std::printf("profile:      %s   library: %s\n", j["profile"].get<std::string>().c_str(),
-              j["library"].get<std::string>().c_str());
+  auto or_dash = [](const ordered_json& v) {
+    std::string s = v.get<std::string>();
+    return s.empty() ? std::string("-") : s;
+  };
+  std::printf("profile:      %s   library: %s\n", or_dash(j["profile"]).c_str(), or_dash(j["library"]).c_str());
   std::printf("messages:     %llu\n", static_cast<unsigned long long>(j["messages"].get<uint64_t>()));
   if (j.contains("start")) {
     std::printf("time:         %s -> %s (%.3f s)\n", j["start"].get<std::string>().c_str(),
@@ -770,7 +773,7 @@ core::Subcommand replay_command() {
   speed.help = "playback rate: 1 = real time, 10 = ten times faster";
   s.options.add(speed);
   s.options.flag("no_pacing", "no-pacing", 0, "do not wait: as fast as the consumer reads");
-  s.examples = {"auvlog replay dive.auv | auv-runner --input -", "auvlog replay dive.auv --speed 10 --topic '^/sonar/fls/'"};
+  s.examples = {"auvlog replay dive.auv | my-live-consumer", "auvlog replay dive.auv --speed 10 --topic '^/sonar/fls/'"};
   return {s, [](Invocation& inv) {
             core::RunSummary summary("auvlog replay");
             log::WriterOptions wopts;

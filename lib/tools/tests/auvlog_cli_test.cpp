@@ -315,6 +315,23 @@ TEST_F(AuvlogCli, ConventionsHelpUsageErrorsPipesAndAtomicOutput) {
   EXPECT_EQ(pipe.err, "");
 }
 
+TEST(AuvlogDocs, EveryCommandAndOptionIsDocumented) {
+  std::ifstream in(testing::source_dir() / "docs/tools/auvlog.md");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  const std::string doc = ss.str();
+  ASSERT_FALSE(doc.empty());
+  for (const char* cmd : {"info", "cat", "export", "merge", "split", "verify", "recover", "replay"}) {
+    EXPECT_NE(doc.find(std::string("## ") + cmd), std::string::npos) << cmd;
+    auto r = run_command(auvlog() + " " + cmd + " --help-json");
+    ASSERT_EQ(r.exit_code, 0);
+    for (const auto& o : nlohmann::json::parse(r.out)["options"]) {
+      const std::string flag = o["flag"];
+      EXPECT_NE(doc.find("`" + flag), std::string::npos) << "auvlog " << cmd << " " << flag << " is not in the docs";
+    }
+  }
+}
+
 TEST_F(AuvlogCli, LightToolsLinkNoHeavyLibrary) {
   auto r = run_command("ldd " + shell_quote(auvlog()));
   ASSERT_EQ(r.exit_code, 0);
