@@ -4,7 +4,7 @@ BUILD ?= build
 JOBS ?= $(shell nproc)
 CMAKE_FLAGS ?=
 
-.PHONY: all setup configure build test demo bench format clean
+.PHONY: all setup configure build test demo bench fuzz format clean
 
 all: build
 
@@ -25,6 +25,9 @@ demo: build
 
 bench: build
 	@scripts/bench.sh $(BUILD)
+
+fuzz: setup
+	@scripts/fuzz.sh $(FUZZ_SECONDS)
 
 format:
 	@git ls-files '*.cpp' '*.h' | xargs clang-format -i

@@ -53,3 +53,16 @@ function(auvkit_add_tool name)
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
   set_property(GLOBAL APPEND PROPERTY AUVKIT_TOOLS ${name})
 endfunction()
+
+# auvkit_add_fuzzer(NAME SOURCES harness.cpp DEPS target ...)
+# A libFuzzer binary (clang only; configure with -DAUVKIT_FUZZ=ON, see scripts/fuzz.sh). The harness also
+# runs under ctest through a GoogleTest corpus test in the module, so every build exercises it.
+function(auvkit_add_fuzzer name)
+  cmake_parse_arguments(F "" "" "SOURCES;DEPS" ${ARGN})
+  add_executable(${name} ${F_SOURCES})
+  target_link_libraries(${name} PRIVATE ${F_DEPS})
+  target_compile_options(${name} PRIVATE -fsanitize=fuzzer)
+  target_link_options(${name} PRIVATE -fsanitize=fuzzer)
+  set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/fuzz)
+  set_property(GLOBAL APPEND PROPERTY AUVKIT_FUZZERS ${name})
+endfunction()

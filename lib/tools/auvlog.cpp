@@ -87,7 +87,7 @@ struct TopicInfo {
   bool bytes_known = false;
 };
 
-ordered_json info_of(const std::string& path, bool scan) {
+ordered_json info_of(const std::string& path, bool scan, bool with_metadata) {
   LogInput input(path);
   ordered_json j;
   j["file"] = path;
@@ -96,6 +96,13 @@ ordered_json info_of(const std::string& path, bool scan) {
   uint64_t chunks = 0, compressed = 0, uncompressed = 0;
   std::map<std::string, uint64_t> compressions;
   std::vector<std::string> metadata_names;
+  ordered_json metadata_records = ordered_json::array();
+  auto keep_record = [&](const log::Metadata& md) {
+    if (!with_metadata) return;
+    ordered_json entries = ordered_json::object();
+    for (const auto& [k, v] : md.metadata) entries[k] = v;
+    metadata_records.push_back({{"name", md.name}, {"entries", entries}});
+  };
   uint64_t attachments = 0;
   std::optional<log::Damage> damage;
   std::string index_state;
@@ -141,7 +148,10 @@ ordered_json info_of(const std::string& path, bool scan) {
         }
       }
     }
-    for (const auto& mi : indexed->metadata_indexes()) metadata_names.push_back(mi.name);
+    for (const auto& mi : indexed->metadata_indexes()) {
+      metadata_names.push_back(mi.name);
+      if (with_metadata) keep_record(indexed->read_metadata(mi));
+    }
     attachments = indexed->attachment_indexes().size();
     if (const auto& st = indexed->statistics()) {
       messages = st->message_count;
@@ -176,6 +186,7 @@ ordered_json info_of(const std::string& path, bool scan) {
         compressions[c->compression.empty() ? "none" : c->compression]++;
       } else if (auto* md = std::get_if<log::Metadata>(&*rec)) {
         metadata_names.push_back(md->name);
+        keep_record(*md);
       } else if (std::holds_alternative<log::Attachment>(*rec)) {
         ++attachments;
       }
@@ -232,6 +243,7 @@ ordered_json info_of(const std::string& path, bool scan) {
   }
   j["channels"] = ch;
   j["metadata"] = metadata_names;
+  if (with_metadata) j["metadata_records"] = metadata_records;
   j["attachments"] = attachments;
   j["damage"] = damage ? ordered_json{{"offset", damage->offset}, {"what", damage->what}} : ordered_json();
   return j;
@@ -273,6 +285,14 @@ void print_info(const ordered_json& j) {
   std::string md;
   for (const auto& m : j["metadata"]) md += (md.empty() ? "" : ", ") + m.get<std::string>();
   std::printf("metadata:     %s\n", md.empty() ? "-" : md.c_str());
+  if (j.contains("metadata_records")) {
+    for (const auto& r : j["metadata_records"]) {
+      std::printf("  %s\n", r["name"].get<std::string>().c_str());
+      for (auto it = r["entries"].begin(); it != r["entries"].end(); ++it) {
+        std::printf("    %-24s %s\n", it.key().c_str(), it->get<std::string>().c_str());
+      }
+    }
+  }
   std::printf("attachments:  %llu\n", static_cast<unsigned long long>(j["attachments"].get<uint64_t>()));
   if (!j["damage"].is_null()) {
     std::printf("damage:       at byte %llu: %s\n",
@@ -291,13 +311,14 @@ core::Subcommand info_command() {
   s.details = "Reads the summary and indexes of a file when it has them (instant for any size); a pipe, a file\n"
               "without an index or --scan reads every record (then per-topic bytes are shown too).";
   s.options.flag("scan", "scan", 0, "read every record instead of the index (checks CRCs, counts bytes)");
-  s.examples = {"auvlog info dive.auv", "auvlog info --json dive.auv | jq .channels",
+  s.options.flag("metadata", "metadata", 'm', "also print every metadata record's entries (mission, mountings, provenance)");
+  s.examples = {"auvlog info dive.auv", "auvlog info --metadata dive.auv", "auvlog info --json dive.auv | jq .channels",
                 "sonar-decode dive.xtf | auvlog info"};
   return {s, [](Invocation& inv) {
             core::RunSummary summary("auvlog info");
             ordered_json all = ordered_json::array();
             for (const auto& path : inv.inputs) {
-              auto j = info_of(path, inv.options.get_bool("scan"));
+              auto j = info_of(path, inv.options.get_bool("scan"), inv.options.get_bool("metadata"));
               if (!j["damage"].is_null()) {
                 summary.skipped(path, j["damage"]["offset"], j["damage"]["what"]);
               }
