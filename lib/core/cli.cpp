@@ -18,27 +18,15 @@ struct EarlyExit {
 OptionTable standard_options(const ToolSpec& spec) {
   OptionTable t;
   if (spec.writes_output) {
-    OptionSpec o;
-    o.key = "output";
-    o.flag = "output";
-    o.short_flag = 'o';
-    o.default_value = "-";
-    o.help = "output file; '-' = standard output (written to FILE.tmp.PID, renamed when complete)";
-    o.unit = "FILE";
-    t.add(o);
+    t.add({.key = "output", .flag = "output", .short_flag = 'o', .default_value = "-",
+           .help = "output file; '-' = standard output (written to FILE.tmp.PID, renamed when complete)",
+           .unit = "FILE"});
   }
-  OptionSpec c;
-  c.key = "config";
-  c.flag = "config";
-  c.help = "read options from a config file (key = value lines, [section] prefixes, or JSON)";
-  c.unit = "FILE";
-  t.add(c);
-  OptionSpec s;
-  s.key = "set";
-  s.flag = "set";
-  s.help = "set one option, key=value (repeatable; overrides the config file)";
-  s.unit = "KEY=VALUE";
-  t.add(s);
+  t.add({.key = "config", .flag = "config",
+         .help = "read options from a config file (key = value lines, [section] prefixes, or JSON)",
+         .unit = "FILE"});
+  t.add({.key = "set", .flag = "set",
+         .help = "set one option, key=value (repeatable; overrides the config file)", .unit = "KEY=VALUE"});
   t.flag("quiet", "quiet", 'q', "no progress bar and no messages except errors");
   t.flag("json", "json", 0, "print a machine-readable summary as JSON (on standard output, or standard error when the data goes there)");
   t.flag("help", "help", 'h', "show this help and exit");

@@ -31,26 +31,14 @@ using core::OptionType;
 using nlohmann::ordered_json;
 
 void add_filter_options(OptionTable& t) {
-  OptionSpec topic;
-  topic.key = "topic";
-  topic.flag = "topic";
-  topic.short_flag = 't';
-  topic.repeatable = true;
-  topic.unit = "REGEX";
-  topic.help = "keep topics matching this regular expression (repeatable; default all)";
-  t.add(topic);
-  OptionSpec start;
-  start.key = "start";
-  start.flag = "start";
-  start.unit = "TIME";
-  start.help = "first log time kept: ns since the epoch, ISO 8601 UTC, or +DURATION from the first message";
-  t.add(start);
-  OptionSpec end;
-  end.key = "end";
-  end.flag = "end";
-  end.unit = "TIME";
-  end.help = "log time where the window ends (exclusive), same forms as --start";
-  t.add(end);
+  t.add({.key = "topic", .flag = "topic", .short_flag = 't',
+         .help = "keep topics matching this regular expression (repeatable; default all)", .unit = "REGEX",
+         .repeatable = true});
+  t.add({.key = "start", .flag = "start",
+         .help = "first log time kept: ns since the epoch, ISO 8601 UTC, or +DURATION from the first message",
+         .unit = "TIME"});
+  t.add({.key = "end", .flag = "end",
+         .help = "log time where the window ends (exclusive), same forms as --start", .unit = "TIME"});
 }
 
 MessageFilter filter_from(const core::OptionValues& v) {
@@ -365,12 +353,7 @@ core::Subcommand cat_command() {
                 progress.update(m.offset, in.seekable() ? in.source().size() : 0);
               }
               note_damage(summary, path, reader.damage(), std::max<uint64_t>(1, reader.damaged_chunks()));
-              auto d = in.digest();
-              if (!reader.read_in_full()) {
-                d.sha256.clear();  // read through the index: not every byte was hashed
-                d.size_bytes = in.source().size();
-              }
-              out.add_input(d);
+              out.add_input(reader.input_digest());
             }
             summary.set("messages", out.messages_written());
             out.finish(summary);
@@ -396,14 +379,8 @@ core::Subcommand export_command() {
               "message; long repeated fields and bytes are summarized (docs/tools/auvlog.md). JSON lines carry\n"
               "topic, log_time_ns, sequence and the message in the proto3 JSON mapping with .proto field names.";
   add_filter_options(s.options);
-  OptionSpec fmt;
-  fmt.key = "format";
-  fmt.flag = "format";
-  fmt.type = OptionType::kChoice;
-  fmt.choices = {"jsonl", "csv"};
-  fmt.default_value = "jsonl";
-  fmt.help = "output format";
-  s.options.add(fmt);
+  s.options.add({.key = "format", .flag = "format", .type = OptionType::kChoice, .default_value = "jsonl",
+         .help = "output format", .choices = {"jsonl", "csv"}});
   s.options.value("max_repeated", "max-repeated", OptionType::kInt, "16",
                   "CSV: repeated fields longer than this are summarized as '<N items>'");
   s.examples = {"auvlog export dive.auv --topic /nav/depth --format csv -o depth.csv",
@@ -531,12 +508,7 @@ core::Subcommand merge_command() {
             }
             for (auto& src : sources) {
               note_damage(summary, src.input->path(), src.reader->damage());
-              auto d = src.input->digest();
-              if (!src.reader->read_in_full()) {
-                d.sha256.clear();
-                d.size_bytes = src.input->source().size();
-              }
-              out.add_input(d);
+              out.add_input(src.reader->input_digest());
             }
             summary.set("inputs", sources.size());
             summary.set("messages", out.messages_written());
@@ -784,15 +756,8 @@ core::Subcommand replay_command() {
   s.details = "Writes an .auv stream without chunks, flushed after every message, so a consumer reading the pipe\n"
               "sees each message at its time: message k leaves at start + (t_k - t_0) / speed.";
   add_filter_options(s.options);
-  OptionSpec speed;
-  speed.key = "speed";
-  speed.flag = "speed";
-  speed.type = OptionType::kDouble;
-  speed.default_value = "1";
-  speed.min = 1e-3;
-  speed.max = 1e6;
-  speed.help = "playback rate: 1 = real time, 10 = ten times faster";
-  s.options.add(speed);
+  s.options.add({.key = "speed", .flag = "speed", .type = OptionType::kDouble, .default_value = "1",
+         .help = "playback rate: 1 = real time, 10 = ten times faster", .min = 1e-3, .max = 1e6});
   s.options.flag("no_pacing", "no-pacing", 0, "do not wait: as fast as the consumer reads");
   s.examples = {"auvlog replay dive.auv | my-live-consumer", "auvlog replay dive.auv --speed 10 --topic '^/sonar/fls/'"};
   return {s, [](Invocation& inv) {

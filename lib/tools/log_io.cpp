@@ -8,33 +8,14 @@
 namespace auvkit::tools {
 
 void add_writer_options(core::OptionTable& table) {
-  core::OptionSpec compression;
-  compression.key = "compression";
-  compression.flag = "compression";
-  compression.type = core::OptionType::kChoice;
-  compression.choices = {"zstd", "lz4", "none"};
-  compression.default_value = "zstd";
-  compression.help = "chunk compression of the output";
-  table.add(compression);
-  core::OptionSpec chunk;
-  chunk.key = "chunk_size";
-  chunk.flag = "chunk-size";
-  chunk.type = core::OptionType::kInt;
-  chunk.default_value = std::to_string(4 << 20);
-  chunk.min = 1024;
-  chunk.max = double(1 << 30);
-  chunk.unit = "bytes";
-  chunk.help = "uncompressed size at which a chunk is closed";
-  table.add(chunk);
-  core::OptionSpec level;
-  level.key = "zstd_level";
-  level.flag = "zstd-level";
-  level.type = core::OptionType::kInt;
-  level.default_value = "3";
-  level.min = 1;
-  level.max = 19;
-  level.help = "zstd compression level";
-  table.add(level);
+  table.add({.key = "compression", .flag = "compression", .type = core::OptionType::kChoice,
+         .default_value = "zstd", .help = "chunk compression of the output",
+         .choices = {"zstd", "lz4", "none"}});
+  table.add({.key = "chunk_size", .flag = "chunk-size", .type = core::OptionType::kInt,
+         .default_value = std::to_string(4 << 20), .help = "uncompressed size at which a chunk is closed",
+         .unit = "bytes", .min = 1024, .max = double(1 << 30)});
+  table.add({.key = "zstd_level", .flag = "zstd-level", .type = core::OptionType::kInt, .default_value = "3",
+         .help = "zstd compression level", .min = 1, .max = 19});
 }
 
 log::WriterOptions writer_options(const core::OptionValues& values) {

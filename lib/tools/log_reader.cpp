@@ -91,3 +91,16 @@ uint64_t FilteredReader::damaged_chunks() const { return indexed_ ? indexed_->da
 bool FilteredReader::read_in_full() const { return stream_ != nullptr; }
 
 }  // namespace auvkit::tools
+
+namespace auvkit::tools {
+
+msg::InputDigest FilteredReader::input_digest() {
+  msg::InputDigest d = input_.digest();
+  if (!read_in_full()) {
+    d.sha256.clear();
+    d.size_bytes = input_.source().size();
+  }
+  return d;
+}
+
+}  // namespace auvkit::tools

@@ -39,6 +39,9 @@ class FilteredReader {
   bool used_index() const { return indexed_ != nullptr; }
   // True when the whole input was read sequentially (so its digest covers the file).
   bool read_in_full() const;
+  // The input's provenance entry: its SHA-256 when it was read in full; read through the index, not every
+  // byte was hashed, so the digest is left empty and the size is the file's.
+  msg::InputDigest input_digest();
 
  private:
   void resolve_window(uint64_t first_time);

@@ -27,21 +27,13 @@ class WriterEmit final : public Emit {
 }  // namespace
 
 void add_stage_options(core::OptionTable& table) {
-  core::OptionSpec pass;
-  pass.key = "pass_through";
-  pass.flag = "pass-through";
-  pass.type = core::OptionType::kChoice;
-  pass.choices = {"all", "none"};
-  pass.default_value = "all";
-  pass.help = "copy the input's channels to the output (all) or write only what this tool adds (none)";
-  table.add(pass);
-  core::OptionSpec drop;
-  drop.key = "drop";
-  drop.flag = "drop";
-  drop.repeatable = true;
-  drop.unit = "REGEX";
-  drop.help = "do not pass through topics matching this regular expression (repeatable)";
-  table.add(drop);
+  table.add({.key = "pass_through", .flag = "pass-through", .type = core::OptionType::kChoice,
+         .default_value = "all",
+         .help = "copy the input's channels to the output (all) or write only what this tool adds (none)",
+         .choices = {"all", "none"}});
+  table.add({.key = "drop", .flag = "drop",
+         .help = "do not pass through topics matching this regular expression (repeatable)", .unit = "REGEX",
+         .repeatable = true});
   table.flag("drop_consumed", "drop-consumed", 0, "do not pass through the channels this tool reads");
   add_writer_options(table);
 }
