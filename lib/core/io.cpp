@@ -215,12 +215,14 @@ std::unique_ptr<ByteSource> open_source(const std::string& path) {
 }
 
 void MemorySink::write(const void* data, size_t size) {
+  if (size == 0) return;
   const auto* p = static_cast<const std::byte*>(data);
   bytes_.insert(bytes_.end(), p, p + size);
 }
 
 size_t MemorySource::read(void* data, size_t size) {
   size_t n = std::min<uint64_t>(size, bytes_.size() - pos_);
+  if (n == 0) return 0;  // an empty span's data() may be null: memcpy must not see it
   std::memcpy(data, bytes_.data() + pos_, n);
   pos_ += n;
   return n;
@@ -230,6 +232,7 @@ size_t MemorySource::read_at(uint64_t offset, void* data, size_t size) const {
   if (!seekable_) return ByteSource::read_at(offset, data, size);
   if (offset >= bytes_.size()) return 0;
   size_t n = std::min<uint64_t>(size, bytes_.size() - offset);
+  if (n == 0) return 0;
   std::memcpy(data, bytes_.data() + offset, n);
   return n;
 }

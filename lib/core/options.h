@@ -15,16 +15,16 @@ namespace auvkit::core {
 enum class OptionType { kBool, kInt, kDouble, kString, kChoice };
 
 struct OptionSpec {
-  std::string key;         // config / --set name, dotted: "chunk_size", "detect.polar.high_fraction"
-  std::string flag;        // long command-line flag without dashes ("chunk-size"); empty = config only
+  std::string key{};       // config / --set name, dotted: "chunk_size", "detect.polar.high_fraction"
+  std::string flag{};      // long command-line flag without dashes ("chunk-size"); empty = config only
   char short_flag = 0;     // e.g. 'c'; 0 = none
   OptionType type = OptionType::kString;
-  std::string default_value;  // as text; empty string with kString means "unset"
-  std::string help;
-  std::string unit;           // "m", "s", "ns", "bytes", ...; empty when unitless
-  std::optional<double> min;  // inclusive bounds for kInt / kDouble
-  std::optional<double> max;
-  std::vector<std::string> choices;  // for kChoice
+  std::string default_value{};  // as text; empty string with kString means "unset"
+  std::string help{};
+  std::string unit{};         // "m", "s", "ns", "bytes", ...; empty when unitless
+  std::optional<double> min{};  // inclusive bounds for kInt / kDouble
+  std::optional<double> max{};
+  std::vector<std::string> choices{};  // for kChoice
   bool repeatable = false;           // given several times, values accumulate (get_list)
 };
 
