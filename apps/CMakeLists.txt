@@ -1,1 +1,2 @@
 add_subdirectory(auvlog)
+add_subdirectory(sonar-decode)

@@ -3,6 +3,8 @@ add_subdirectory(core)
 add_subdirectory(log)
 add_subdirectory(msg)
 add_subdirectory(geo)
+add_subdirectory(decode)
+add_subdirectory(eval)
 add_subdirectory(tools)
 # Test and benchmark support (not part of the library).
 add_subdirectory(testing)

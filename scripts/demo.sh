@@ -26,8 +26,8 @@ step "one minute of the fixes, cut by time through the index" \
 "$bin/auvlog" cat "$out/survey.auv" --topic /nav/fix --start +60s --end +120s -q | "$bin/auvlog" info
 
 step "the depths as CSV, decoded with the schema inside the file" \
-     "auvlog export $out/survey.auv --topic '^/sonar/sbes/' --format csv | head -4"
-"$bin/auvlog" export "$out/survey.auv" --topic '^/sonar/sbes/' --format csv | head -4
+     "auvlog export $out/survey.auv --topic '^/sonar/profile/' --format csv | head -4"
+"$bin/auvlog" export "$out/survey.auv" --topic '^/sonar/profile/' --format csv | head -4
 
 step "the mission origin, and who wrote the file with what (metadata records)" \
      "auvlog info --metadata $out/survey.auv | sed -n '/^metadata/,\$p'"

@@ -23,6 +23,14 @@ namespace auvkit::msg {
 // MCAP protobuf profile names.
 inline constexpr std::string_view kProtobufEncoding = "protobuf";
 
+// Where a producer (a decoder, a pipeline stage, the simulator) puts the messages it makes. The message is
+// valid only during the call; the log time is the message's stamp (docs/format.md).
+class MessageSink {
+ public:
+  virtual ~MessageSink() = default;
+  virtual void write(std::string_view topic, uint64_t log_time_ns, const google::protobuf::Message& message) = 0;
+};
+
 class ProtoWriter {
  public:
   // `mcap` must outlive the ProtoWriter.

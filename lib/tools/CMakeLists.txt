@@ -4,13 +4,16 @@ auvkit_add_module(tools KIND LIGHT
     auvlog.cpp
     log_io.cpp
     log_reader.cpp
-  DEPS auvkit::msg auvkit::log auvkit::core)
+    sonar_decode.cpp
+    stage.cpp
+  DEPS auvkit::decode auvkit::msg auvkit::log auvkit::core)
 
 if(AUVKIT_BUILD_TESTS)
   auvkit_add_test(tools_tests
     SOURCES
       tests/auvlog_cli_test.cpp
+      tests/stage_test.cpp
     DEPS auvkit::tools auvkit::sample_log nlohmann_json::nlohmann_json)
   # The CLI tests run the built tools.
-  add_dependencies(tools_tests auvlog)
+  add_dependencies(tools_tests auvlog sonar-decode)
 endif()

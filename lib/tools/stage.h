@@ -17,15 +17,12 @@
 #include "core/cli.h"
 #include "core/summary.h"
 #include "log/records.h"
+#include "msg/proto_io.h"
 
 namespace auvkit::tools {
 
-// Where a stage's own messages go.
-class Emit {
- public:
-  virtual ~Emit() = default;
-  virtual void write(std::string_view topic, uint64_t log_time_ns, const google::protobuf::Message& message) = 0;
-};
+// Where a stage's own messages go: the library's one sink interface.
+using Emit = msg::MessageSink;
 
 class Stage {
  public:

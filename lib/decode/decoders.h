@@ -1,0 +1,13 @@
+// The registry entry of each decoder, one function per format; registry.cpp lists them by hand.
+#pragma once
+
+#include "decode/decoder.h"
+
+namespace auvkit::decode {
+
+DecoderInfo hydroblock_decoder();  // nav.hydroblock (hydroblock.cpp)
+DecoderInfo dvl_a50_decoder();     // nav.dvl-a50 (dvl_a50.cpp)
+DecoderInfo nmea_decoder();        // nav.nmea (nmea.cpp)
+DecoderInfo csv_decoder();         // nav.csv (csv.cpp)
+
+}  // namespace auvkit::decode

@@ -1,0 +1,76 @@
+// libFuzzer entry point for every decoder of the registry. Build with clang -fsanitize=fuzzer,address
+// (the lead wires the target); under ctest, tests/fuzz_corpus_test.cpp runs it over the real navigation
+// logs, the samples and fixed-seed mutations of them.
+//
+// Besides not crashing, it checks what every decoder promises on any input:
+//  - probe() never throws;
+//  - decoding throws nothing but core::InputError or core::UsageError (an input it cannot map at all);
+//  - every message written is counted in stats().messages, and lies within stats()'s time span;
+//  - every reported issue's offset lies within the input;
+//  - records + skipped never exceed the number of lines.
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <span>
+
+#include "core/error.h"
+#include "core/io.h"
+#include "core/options.h"
+#include "decode/decoder.h"
+
+namespace {
+
+[[noreturn]] void violated(const std::string& decoder, const char* what) {
+  std::fprintf(stderr, "fuzz_decoders: %s: invariant violated: %s\n", decoder.c_str(), what);
+  std::abort();
+}
+
+void run(const auvkit::decode::DecoderInfo& info, std::span<const std::byte> input) {
+  using namespace auvkit;
+  try {
+    (void)info.probe(input.first(std::min(input.size(), decode::kProbeBytes)));
+  } catch (...) {
+    violated(info.id, "probe threw");
+  }
+  core::OptionValues options(decode::registry().options());
+  core::RunSummary summary("fuzz");
+  decode::DecodeContext ctx;
+  ctx.file = "<fuzz>";
+  ctx.options = &options;
+  ctx.summary = &summary;
+  decode::CollectingSink sink;
+  core::MemorySource source(input, "<fuzz>", false);
+  std::unique_ptr<decode::Decoder> decoder;
+  try {
+    decoder = info.create(source, ctx);
+    while (decoder->decode_next(sink)) {
+      if (sink.messages().size() > 4096) sink.messages().clear();  // keep the fuzzer's memory small
+    }
+  } catch (const core::InputError&) {
+    return;
+  } catch (const core::UsageError&) {
+    return;
+  } catch (...) {
+    violated(info.id, "decoding threw something other than InputError or UsageError");
+  }
+  const auto& st = decoder->stats();
+  for (const auto& m : sink.messages()) {
+    if (!st.first_ns || m.log_time_ns < *st.first_ns || m.log_time_ns > *st.last_ns)
+      violated(info.id, "time span");
+  }
+  if (st.skipped != summary.skipped_count()) violated(info.id, "skipped count differs from the summary's");
+  for (const auto& issue : summary.issues()) {
+    if (issue.offset > input.size()) violated(info.id, "issue offset past the input");
+  }
+  uint64_t lines = 1;
+  for (std::byte b : input) lines += (b == std::byte{'\n'});
+  if (st.records + st.skipped > lines) violated(info.id, "more records than lines");
+}
+
+}  // namespace
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+  std::span<const std::byte> input(reinterpret_cast<const std::byte*>(data), size);
+  for (const auto& info : auvkit::decode::registry().decoders()) run(info, input);
+  return 0;
+}

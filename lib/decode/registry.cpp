@@ -1,0 +1,20 @@
+// Every decoder, registered by hand like GDAL's GDALAllRegister(): static initializers would vanish from
+// the static library. Order matters only for ties between probes: specific formats first, generic last.
+#include "decode/decoders.h"
+
+namespace auvkit::decode {
+
+const Registry& registry() {
+  static const Registry r = [] {
+    Registry reg;
+    reg.add(hydroblock_decoder());
+    reg.add(dvl_a50_decoder());
+    reg.add(nmea_decoder());
+    // Later: xtf, gsf, kongsberg.all, oculus (issue 4).
+    reg.add(csv_decoder());  // generic: last, so any specific format wins a tie
+    return reg;
+  }();
+  return r;
+}
+
+}  // namespace auvkit::decode
