@@ -1,1 +1,24 @@
-# benchmarks
+# Benchmarks of the .auv (MCAP) format: scripts/bench.sh builds, runs and tabulates them (`make bench`);
+# docs/benchmarks.md has the commands and the results.
+add_library(auvkit_bench_data STATIC bench_data.cpp)
+target_include_directories(auvkit_bench_data PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(auvkit_bench_data PUBLIC auvkit::log auvkit::sample_log)
+target_compile_options(auvkit_bench_data PRIVATE -Wall -Wextra)
+
+# Google Benchmark microbenchmarks: write, compress, streamed/raw/indexed read per compression.
+add_executable(log_bench log_bench.cpp)
+target_link_libraries(log_bench PRIVATE auvkit_bench_data benchmark::benchmark PkgConfig::ZSTD PkgConfig::LZ4)
+
+# Writes a benchmark file of a given mission length or size.
+add_executable(make_log make_log.cpp)
+target_link_libraries(make_log PRIVATE auvkit_bench_data)
+
+# Streams (or reads a window of) a file and prints messages, bytes, seconds and memory: timed beside
+# `cat` and @mcap/core, and run over 100 MB to 10 GB files to show that memory stays flat.
+add_executable(read_log read_log.cpp)
+target_link_libraries(read_log PRIVATE auvkit_bench_data)
+
+foreach(target log_bench make_log read_log)
+  target_compile_options(${target} PRIVATE -Wall -Wextra)
+  set_target_properties(${target} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
+endforeach()
