@@ -10,12 +10,12 @@
 //         = 68.27 %, 95.45 %, 99.73 %
 //   NEES = mean(z^2) (the 1-D normalized estimation error squared; 1 when sigma is right). Were the cells
 //         independent, N NEES ~ chi^2_N and NEES would lie in 1 +- 1.96 sqrt(2 / N) with 95 % probability
-//         (reported as nees_interval_95); map errors are spatially correlated, so the verdict does not use
-//         it.
+//         (reported as nees_interval_95); map errors are spatially correlated, so the verdict does not
+//         use it.
 // Verdict (over-confident first: it is the unsafe failure, a planner trusting depths that are wrong):
 //   insufficient_data  fewer than min_cells cells with sigma
-//   over_confident     f_1 < 68.27 % - t_1   or   f_3 < 99.73 % - t_3    (sigma too small, or tails it
-//   misses) under_confident    f_1 > 68.27 % + t_1                                (sigma too large)
+//   over_confident     f_1 < 68.27 % - t_1  or  f_3 < 99.73 % - t_3  (sigma too small, or tails it misses)
+//   under_confident    f_1 > 68.27 % + t_1                           (sigma too large)
 //   calibrated         otherwise
 // with tolerances t_k = max(tolerance_k, 3 sqrt(P_k (1 - P_k) / N)): a fixed practical margin, widened to
 // three binomial standard deviations for small N so that a calibrated map is not condemned by chance.
