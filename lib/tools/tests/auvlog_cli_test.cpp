@@ -309,6 +309,14 @@ TEST_F(AuvlogCli, ConventionsHelpUsageErrorsPipesAndAtomicOutput) {
   auto not_mcap = run_command(auvlog() + " info " + shell_quote(testing::source_dir().string() + "/README.md"));
   EXPECT_EQ(not_mcap.exit_code, 3);
   EXPECT_NE(not_mcap.err.find("README.md"), std::string::npos);
+  // Binary output refuses a terminal (script(1) gives the tool one); text output does not.
+  if (run_command("command -v script").exit_code == 0) {
+    auto tty = run_command("script -qec " + shell_quote(auvlog() + " cat " + shell_quote(sample_)) + " /dev/null");
+    EXPECT_EQ(tty.exit_code, 2);
+    EXPECT_NE(tty.out.find("refusing to write binary output to a terminal"), std::string::npos) << tty.out;
+    auto text = run_command("script -qec " + shell_quote(auvlog() + " info " + shell_quote(sample_)) + " /dev/null");
+    EXPECT_EQ(text.exit_code, 0);
+  }
   // A closed pipe ends the tool quietly with success.
   auto pipe = run_command("set -o pipefail; " + auvlog() + " export " + shell_quote(sample_) + " | head -c 100 >/dev/null");
   EXPECT_EQ(pipe.exit_code, 0) << pipe.err;
