@@ -381,14 +381,8 @@ DecoderInfo csv_decoder() {
                     "tab, space, comma, semicolon or pipe"));
   d.options.add(bool_option("nav.csv.header", true,
                             "the first line (after nav.csv.skip_lines) names the columns (default true)"));
-  core::OptionSpec skip;
-  skip.key = "nav.csv.skip_lines";
-  skip.type = core::OptionType::kInt;
-  skip.default_value = "0";
-  skip.min = 0;
-  skip.max = 1e9;
-  skip.help = "lines to ignore before the header (a logger's preamble)";
-  d.options.add(skip);
+  d.options.add({.key = "nav.csv.skip_lines", .type = core::OptionType::kInt, .default_value = "0",
+                 .help = "lines to ignore before the header (a logger's preamble)", .min = 0, .max = 1e9});
   static constexpr std::array<std::string_view, kQuantities> kWhat = {"time",
                                                                       "latitude (deg)",
                                                                       "longitude (deg)",

@@ -567,14 +567,9 @@ DecoderInfo nmea_decoder() {
                     "which sentences give /nav/fix: auto = GGA, and RMC only for epochs without GGA"));
   d.options.add(bool_option("nav.nmea.require_checksum", true,
                             "skip sentences without a '*HH' checksum (default true)"));
-  core::OptionSpec held;
-  held.key = "nav.nmea.max_held";
-  held.type = core::OptionType::kInt;
-  held.default_value = "10000";
-  held.min = 1;
-  held.max = 10000000;
-  held.help = "sentences held while waiting for the first date (memory bound)";
-  d.options.add(held);
+  d.options.add({.key = "nav.nmea.max_held", .type = core::OptionType::kInt, .default_value = "10000",
+                 .help = "sentences held while waiting for the first date (memory bound)", .min = 1,
+                 .max = 10000000});
   d.options.add(string_option("nav.nmea.sensor", "gnss", "sensor and frame name of the GGA/RMC fixes"));
   d.options.add(
       string_option("nav.nmea.attitude_sensor", "ins", "sensor and frame name of PASHR and PSXN attitude"));

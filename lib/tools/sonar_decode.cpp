@@ -134,46 +134,22 @@ core::ToolSpec make_spec() {
       "sonar-decode gnss.txt sonar.txt --mounting sbes=0.5,0,0.3,0,-90,0 --json -o session.auv | jq .skipped",
   };
   auto& t = s.options;
-  OptionSpec format;
-  format.key = "format";
-  format.flag = "format";
-  format.short_flag = 'f';
-  format.unit = "ID";
-  format.help = "decode every input with this decoder (see --list) instead of probing the content";
-  t.add(format);
+  t.add({.key = "format", .flag = "format", .short_flag = 'f',
+         .help = "decode every input with this decoder (see --list) instead of probing the content",
+         .unit = "ID"});
   t.flag("list", "list", 0, "print the decoders (with --json: as JSON) and exit");
-  OptionSpec origin;
-  origin.key = "origin";
-  origin.flag = "origin";
-  origin.unit = "LAT,LON[,H]";
-  origin.help =
-      "mission origin (degrees WGS84, metres above the ellipsoid); default: the first valid position fix";
-  t.add(origin);
-  OptionSpec mounting;
-  mounting.key = "mounting";
-  mounting.flag = "mounting";
-  mounting.unit = "SENSOR=X,Y,Z[,R,P,Y]";
-  mounting.repeatable = true;
-  mounting.help = "a sensor's lever arm (m, body forward-starboard-down) and rotation (deg); repeatable";
-  t.add(mounting);
+  t.add({.key = "origin", .flag = "origin",
+         .help = "mission origin (degrees WGS84, metres above the ellipsoid); default: the first valid position fix",
+         .unit = "LAT,LON[,H]"});
+  t.add({.key = "mounting", .flag = "mounting",
+         .help = "a sensor's lever arm (m, body forward-starboard-down) and rotation (deg); repeatable",
+         .unit = "SENSOR=X,Y,Z[,R,P,Y]", .repeatable = true});
   t.value("vehicle", "vehicle", OptionType::kString, "", "vehicle name for the mission record");
   t.value("mission", "mission", OptionType::kString, "", "mission name for the mission record");
-  OptionSpec location;
-  location.key = "location";
-  location.flag = "location";
-  location.type = OptionType::kBool;
-  location.default_value = "true";
-  location.help =
-      "also write every /nav/fix as foxglove.LocationFix on /nav/location (Foxglove's map; default true)";
-  t.add(location);
-  OptionSpec interleave;
-  interleave.key = "interleave";
-  interleave.flag = "interleave";
-  interleave.type = OptionType::kBool;
-  interleave.default_value = "true";
-  interleave.help =
-      "write the inputs' messages in time order (default true; false: one input after the other)";
-  t.add(interleave);
+  t.add({.key = "location", .flag = "location", .type = OptionType::kBool, .default_value = "true",
+         .help = "also write every /nav/fix as foxglove.LocationFix on /nav/location (Foxglove's map; default true)"});
+  t.add({.key = "interleave", .flag = "interleave", .type = OptionType::kBool, .default_value = "true",
+         .help = "write the inputs' messages in time order (default true; false: one input after the other)"});
   add_writer_options(t);
   for (const auto& o : decode::registry().options().specs()) t.add(o);
   return s;
