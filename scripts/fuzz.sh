@@ -26,7 +26,7 @@ for t in $targets; do
   corpus=$(mktemp -d)
   case "$t" in
     fuzz_mcap) [ -d "$data/mcap-conformance" ] && find "$data/mcap-conformance" -name '*.mcap' -exec cp {} "$corpus/" \; ;;
-    *) [ -d "$data/real" ] && find "$data/real" -type f ! -name '*.md' -size -1M -exec cp {} "$corpus/" \; ;;
+    *) [ -d "$data/real" ] && find "$data/real" -type f ! -name '*.md' -size -1024k -exec cp {} "$corpus/" \; ;;
   esac
   echo "fuzz: $t for ${seconds}s over $(ls "$corpus" | wc -l) seed inputs"
   if ! "$build/fuzz/$t" -max_total_time="$seconds" -rss_limit_mb=4096 -max_len=1048576 \
