@@ -1,2 +1,3 @@
+add_subdirectory(auv-eval)
 add_subdirectory(auvlog)
 add_subdirectory(sonar-decode)

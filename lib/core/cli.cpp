@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <csignal>
 #include <iostream>
 #include <nlohmann/json.hpp>
@@ -194,9 +195,11 @@ int run_subcommands(const std::string& tool, const std::string& purpose, const s
                     int argc, char** argv) {
   auto overview = [&]() {
     std::string s = tool + " - " + purpose + "\n\nUsage: " + tool + " COMMAND [options] ...\n\nCommands:\n";
+    size_t width = 0;
+    for (const auto& sub : subs) width = std::max(width, sub.spec.name.size() - sub.spec.name.find(' '));
     for (const auto& sub : subs) {
       std::string n = "  " + sub.spec.name.substr(sub.spec.name.find(' ') + 1);
-      if (n.size() < 12) n.resize(12, ' ');
+      n.resize(width + 3, ' ');
       s += n + sub.spec.purpose + "\n";
     }
     s += "\n'" + tool + " COMMAND --help' shows a command's options and examples.\n";

@@ -171,7 +171,9 @@ std::string OptionTable::help_text() const {
     else left += "  ";
     os << left << s.help;
     if (s.type != OptionType::kBool && !s.default_value.empty()) {
-      os << " (default " << s.default_value << (s.unit.empty() ? "" : " " + s.unit) << ")";
+      // A unit after the default reads well for numbers ("4194304 bytes"), not for placeholders ("FILE").
+      const bool numeric = s.type == OptionType::kInt || s.type == OptionType::kDouble;
+      os << " (default " << s.default_value << (numeric && !s.unit.empty() ? " " + s.unit : "") << ")";
     }
     os << "\n";
   }

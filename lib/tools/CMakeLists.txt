@@ -1,19 +1,21 @@
 # One run_<tool>() per tool, with its option table; apps/<tool>/main.cpp only calls it.
 auvkit_add_module(tools KIND LIGHT
   SOURCES
+    auv_eval.cpp
     auvlog.cpp
     log_io.cpp
     log_reader.cpp
     sonar_decode.cpp
     stage.cpp
-  DEPS auvkit::decode auvkit::msg auvkit::log auvkit::core)
+  DEPS auvkit::decode auvkit::eval_proto auvkit::msg auvkit::log auvkit::core)
 
 if(AUVKIT_BUILD_TESTS)
   auvkit_add_test(tools_tests
     SOURCES
+      tests/auv_eval_test.cpp
       tests/auvlog_cli_test.cpp
       tests/stage_test.cpp
     DEPS auvkit::tools auvkit::sample_log nlohmann_json::nlohmann_json)
   # The CLI tests run the built tools.
-  add_dependencies(tools_tests auvlog sonar-decode)
+  add_dependencies(tools_tests auv-eval auvlog sonar-decode)
 endif()
