@@ -25,6 +25,14 @@ struct MetricRow {
   std::string unit;
 };
 
+// The rows of any result that defines append_rows(): every result's rows() is this one call.
+template <class Result>
+std::vector<MetricRow> rows_of(const Result& result) {
+  std::vector<MetricRow> rows;
+  result.append_rows(rows);
+  return rows;
+}
+
 // Rows as aligned text, one per line, each ending in '\n'.
 std::string format_rows(const std::vector<MetricRow>& rows);
 

@@ -81,11 +81,7 @@ struct OspaResult {
   double mean_cardinality = 0.0;
 
   void append_rows(std::vector<MetricRow>& rows) const;
-  std::vector<MetricRow> rows() const {
-    std::vector<MetricRow> r;
-    append_rows(r);
-    return r;
-  }
+  std::vector<MetricRow> rows() const { return rows_of(*this); }
   std::string brief() const { return format_rows(rows()); }
   nlohmann::ordered_json to_json(bool per_frame_values = false) const;
 };
@@ -126,11 +122,7 @@ struct GospaResult {
   std::size_t total_false = 0;
 
   void append_rows(std::vector<MetricRow>& rows) const;
-  std::vector<MetricRow> rows() const {
-    std::vector<MetricRow> r;
-    append_rows(r);
-    return r;
-  }
+  std::vector<MetricRow> rows() const { return rows_of(*this); }
   std::string brief() const { return format_rows(rows()); }
   nlohmann::ordered_json to_json(bool per_frame_values = false) const;
 };
@@ -163,11 +155,7 @@ struct MotResult {
   double motp_m() const;
 
   void append_rows(std::vector<MetricRow>& rows) const;
-  std::vector<MetricRow> rows() const {
-    std::vector<MetricRow> r;
-    append_rows(r);
-    return r;
-  }
+  std::vector<MetricRow> rows() const { return rows_of(*this); }
   std::string brief() const { return format_rows(rows()); }
   nlohmann::ordered_json to_json() const;
 };

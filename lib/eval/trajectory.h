@@ -113,11 +113,7 @@ struct AteResult {
   std::vector<double> rotation_error_rad;
 
   void append_rows(std::vector<MetricRow>& rows) const;
-  std::vector<MetricRow> rows() const {
-    std::vector<MetricRow> r;
-    append_rows(r);
-    return r;
-  }
+  std::vector<MetricRow> rows() const { return rows_of(*this); }
   std::string brief() const { return format_rows(rows()); }
   nlohmann::ordered_json to_json() const;
 };
@@ -149,11 +145,7 @@ struct RpeResult {
   ErrorStats drift_percent;  // kMetres only (count 0 otherwise)
 
   void append_rows(std::vector<MetricRow>& rows) const;
-  std::vector<MetricRow> rows() const {
-    std::vector<MetricRow> r;
-    append_rows(r);
-    return r;
-  }
+  std::vector<MetricRow> rows() const { return rows_of(*this); }
   std::string brief() const { return format_rows(rows()); }
   nlohmann::ordered_json to_json() const;
 };
