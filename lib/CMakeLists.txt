@@ -5,6 +5,7 @@ add_subdirectory(msg)
 add_subdirectory(geo)
 add_subdirectory(decode)
 add_subdirectory(eval)
+add_subdirectory(sim)
 add_subdirectory(tools)
 # Test and benchmark support (not part of the library).
 add_subdirectory(testing)

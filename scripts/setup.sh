@@ -14,6 +14,10 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   zstd
 )
+# Heavy dependencies (desktop tools only): Embree ray casting for auv-sim.
+packages+=(
+  libembree-dev
+)
 
 missing=()
 for p in "${packages[@]}"; do

@@ -1,0 +1,1 @@
+# (module sim_embree: see ../CMakeLists.txt)

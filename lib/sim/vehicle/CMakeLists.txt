@@ -1,0 +1,1 @@
+# (module sim_vehicle: see ../CMakeLists.txt)

@@ -1,0 +1,1 @@
+# (module sim_worldgen: see ../CMakeLists.txt)
