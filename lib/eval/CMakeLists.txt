@@ -1,13 +1,16 @@
 # Accuracy metrics for every auvkit product against ground truth (auv-eval): trajectories (ATE, RPE),
 # detections (precision, recall, F1), tracks (OSPA, GOSPA, CLEAR MOT), depth grids (errors and uncertainty
-# calibration), meshes (accuracy, completeness, Chamfer, F-score, Hausdorff, normals, watertightness).
+# calibration), meshes (accuracy, completeness, Chamfer, F-score, Hausdorff, normals, watertightness),
+# plan coverage of a structure (with exact ray casting), and the PLY / OBJ / STL readers.
 # Plain C++ structs in, result types with brief() and to_json() out: no protobuf here (docs/metrics.md).
 auvkit_add_module(eval KIND LIGHT
   SOURCES
     assignment.cpp
+    coverage.cpp
     detection.cpp
     grid.cpp
     mesh.cpp
+    mesh_io.cpp
     mesh_tree.cpp
     points.cpp
     report.cpp
@@ -25,11 +28,16 @@ auvkit_add_module(eval_proto KIND LIGHT
 if(AUVKIT_BUILD_TESTS)
   auvkit_add_test(eval_tests
     SOURCES
+      fuzz/fuzz_mesh_io.cpp
       tests/assignment_test.cpp
+      tests/coverage_test.cpp
       tests/detection_test.cpp
       tests/grid_test.cpp
+      tests/mesh_io_fuzz_test.cpp
+      tests/mesh_io_test.cpp
       tests/mesh_test.cpp
       tests/mesh_tree_test.cpp
+      tests/ray_cast_test.cpp
       tests/report_test.cpp
       tests/test_meshes.cpp
       tests/tracking_test.cpp

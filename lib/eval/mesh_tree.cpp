@@ -1,8 +1,11 @@
 #include "eval/mesh_tree.h"
 
+#include <Eigen/Geometry>
+
 #include <algorithm>
 #include <array>
 #include <cassert>
+#include <cmath>
 #include <numeric>
 #include <thread>
 
@@ -186,6 +189,101 @@ std::vector<MeshTree::Nearest> MeshTree::nearest_batch(std::span<const Eigen::Ve
   for (unsigned t = 0; t < threads; ++t) pool.emplace_back(run, n * t / threads, n * (t + 1) / threads);
   for (std::thread& t : pool) t.join();
   return out;
+}
+
+std::optional<double> ray_triangle_intersection(const Eigen::Vector3d& origin,
+                                                const Eigen::Vector3d& direction, const Eigen::Vector3d& a,
+                                                const Eigen::Vector3d& b, const Eigen::Vector3d& c) {
+  const Eigen::Vector3d e1 = b - a, e2 = c - a;
+  const Eigen::Vector3d p = direction.cross(e2);
+  const double det = e1.dot(p);
+  if (det == 0.0 || !std::isfinite(det)) return std::nullopt;
+  const double inv_det = 1.0 / det;
+  const Eigen::Vector3d s = origin - a;
+  const double u = s.dot(p) * inv_det;
+  if (!(u >= 0.0 && u <= 1.0)) return std::nullopt;
+  const Eigen::Vector3d q = s.cross(e1);
+  const double v = direction.dot(q) * inv_det;
+  if (!(v >= 0.0 && u + v <= 1.0)) return std::nullopt;
+  const double t = e2.dot(q) * inv_det;
+  if (!(t >= 0.0)) return std::nullopt;
+  return t;
+}
+
+namespace {
+
+// Slab test: the ray parameter at which origin + t d enters the box, if it does within [0, t_max].
+// inv_d = 1 / d per axis (infinite for a zero component). A zero component with the origin on a slab's
+// plane gives 0 * inf = NaN, which the comparisons below ignore: that axis then does not constrain t,
+// which is conservative. The small slack keeps rounding from culling a box that a flat triangle
+// (zero-thickness box) lies on.
+bool ray_enters_box(const Eigen::Vector3d& o, const Eigen::Vector3d& inv_d, const Eigen::Vector3d& lo,
+                    const Eigen::Vector3d& hi, double t_max, double& t_enter) {
+  double t0 = 0.0, t1 = t_max;
+  for (int i = 0; i < 3; ++i) {
+    double ta = (lo[i] - o[i]) * inv_d[i];
+    double tb = (hi[i] - o[i]) * inv_d[i];
+    if (ta > tb) std::swap(ta, tb);
+    if (ta > t0) t0 = ta;
+    if (tb < t1) t1 = tb;
+  }
+  const double slack = 1e-9 * (1.0 + std::abs(t0));
+  if (t0 > t1 + slack) return false;
+  t_enter = t0;
+  return true;
+}
+
+}  // namespace
+
+MeshTree::Hit MeshTree::first_hit(const Eigen::Vector3d& origin_m, const Eigen::Vector3d& direction,
+                                  double max_distance_m) const {
+  Hit best;
+  const double norm = direction.norm();
+  if (nodes_.empty() || !(norm > 0.0) || !std::isfinite(norm) || !origin_m.allFinite()) return best;
+  const Eigen::Vector3d d = direction / norm;
+  const Eigen::Vector3d inv_d = d.cwiseInverse();  // +-inf for a zero component
+  double best_t = max_distance_m;
+  struct Entry {
+    uint32_t node;
+    double t_enter;
+  };
+  std::array<Entry, 2 * kMaxDepthLimit + 4> stack;
+  int top = 0;
+  double t_root = 0.0;
+  if (!ray_enters_box(origin_m, inv_d, nodes_[0].lo, nodes_[0].hi, best_t, t_root)) return best;
+  stack[top++] = {0, t_root};
+  while (top > 0) {
+    const Entry e = stack[--top];
+    if (e.t_enter > best_t) continue;
+    const Node& n = nodes_[e.node];
+    if (n.count > 0) {
+      for (uint32_t k = n.first; k < n.first + n.count; ++k) {
+        const auto t = ray_triangle_intersection(origin_m, d, a_[k], b_[k], c_[k]);
+        if (t && *t < best_t) {
+          best_t = *t;
+          best.distance_m = *t;
+          best.triangle = tri_index_[k];
+        }
+      }
+      continue;
+    }
+    const uint32_t left = e.node + 1, right = n.first;
+    double tl = 0.0, tr = 0.0;
+    const bool hit_left = ray_enters_box(origin_m, inv_d, nodes_[left].lo, nodes_[left].hi, best_t, tl);
+    const bool hit_right = ray_enters_box(origin_m, inv_d, nodes_[right].lo, nodes_[right].hi, best_t, tr);
+    // Push the farther child first so the nearer one is expanded next.
+    if (hit_left && hit_right) {
+      const bool left_first = tl <= tr;
+      stack[top++] = {left_first ? right : left, left_first ? tr : tl};
+      stack[top++] = {left_first ? left : right, left_first ? tl : tr};
+    } else if (hit_left) {
+      stack[top++] = {left, tl};
+    } else if (hit_right) {
+      stack[top++] = {right, tr};
+    }
+  }
+  if (best.found()) best.point_m = origin_m + best.distance_m * d;
+  return best;
 }
 
 }  // namespace auvkit::eval

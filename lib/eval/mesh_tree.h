@@ -10,17 +10,34 @@
 // (closest_point_on_triangle), so the answer equals brute force over all triangles.
 // Cost: a query near the surface visits a few dozen nodes. A point equidistant from much of the mesh
 // (the centre of a sphere) can prune nothing and costs a brute-force pass; real queries are not like that.
+//
+// Ray casting (first_hit, for occlusion tests of the coverage metric) walks the same boxes: a node is
+// entered when the ray crosses its box (slab test, Kay & Kajiya 1986) before the nearest hit found so far,
+// nearer child first; leaves test each triangle with the Moller-Trumbore intersection, so the answer
+// equals brute force over all triangles.
 #pragma once
 
 #include <Eigen/Core>
 #include <cstdint>
 #include <limits>
+#include <optional>
 #include <span>
 #include <vector>
 
 #include "eval/mesh.h"
 
 namespace auvkit::eval {
+
+// Moller & Trumbore, "Fast, minimum storage ray-triangle intersection", J. Graphics Tools 2(1), 1997:
+// solve o + t d = (1 - u - v) a + u b + v c by Cramer's rule,
+//   p = d x e2, det = e1 . p (e1 = b - a, e2 = c - a), s = o - a, q = s x e1,
+//   u = (s . p) / det, v = (d . q) / det, t = (e2 . q) / det,
+// a hit when u >= 0, v >= 0, u + v <= 1 (edges included, so a ray through a shared edge hits one of
+// its triangles) and t >= 0. Both faces count. Returns t in units of |d|; none when det = 0 (the ray is
+// parallel to the triangle's plane, or the triangle is degenerate).
+std::optional<double> ray_triangle_intersection(const Eigen::Vector3d& origin,
+                                                const Eigen::Vector3d& direction, const Eigen::Vector3d& a,
+                                                const Eigen::Vector3d& b, const Eigen::Vector3d& c);
 
 class MeshTree {
  public:
@@ -49,6 +66,18 @@ class MeshTree {
   // nodes while they are in cache (about twice as fast on 100k random points), and split over `threads`
   // threads (0 = std::thread::hardware_concurrency()).
   std::vector<Nearest> nearest_batch(std::span<const Eigen::Vector3d> points, unsigned threads = 0) const;
+
+  struct Hit {
+    Eigen::Vector3d point_m = Eigen::Vector3d::Zero();
+    double distance_m = std::numeric_limits<double>::infinity();  // from the origin
+    uint32_t triangle = 0;                                        // index into the mesh's triangles
+    bool found() const { return distance_m < std::numeric_limits<double>::infinity(); }
+  };
+
+  // The first triangle (either face) the ray origin_m + s direction / |direction|, s >= 0, meets closer
+  // than max_distance_m. found() false when none does, or when direction is zero or not finite.
+  Hit first_hit(const Eigen::Vector3d& origin_m, const Eigen::Vector3d& direction,
+                double max_distance_m = std::numeric_limits<double>::infinity()) const;
 
   std::size_t triangle_count() const { return tri_index_.size(); }
   std::size_t node_count() const { return nodes_.size(); }

@@ -187,6 +187,29 @@ TriangleMesh mesh_from(const ::auvkit::Mesh& msg) {
   return m;
 }
 
+std::vector<Viewpoint> viewpoints_from(const ::auvkit::CoveragePlan& msg) {
+  std::vector<Viewpoint> out;
+  out.reserve(static_cast<std::size_t>(msg.waypoints_size()));
+  for (const auto& w : msg.waypoints()) {
+    Viewpoint v;
+    v.position_m = vector_from(w.position_m());
+    v.yaw_rad = w.yaw_rad();
+    v.pitch_rad = w.pitch_rad();
+    out.push_back(v);
+  }
+  return out;
+}
+
+Viewpoint viewpoint_from(const ::auvkit::NavState& msg) {
+  const geo::RollPitchYaw a = geo::roll_pitch_yaw(quaternion_from(msg.orientation()));
+  Viewpoint v;
+  v.position_m = vector_from(msg.position_m());
+  v.yaw_rad = a.yaw_rad;
+  v.pitch_rad = a.pitch_rad;
+  v.roll_rad = a.roll_rad;
+  return v;
+}
+
 DepthGrid depth_grid_from(const foxglove::Grid& msg, const GridFields& fields) {
   const foxglove::PackedElementField* depth = find_field(msg, fields.depth);
   if (depth == nullptr) bad("grid has no field '" + fields.depth + "'");

@@ -11,8 +11,10 @@
 #include "auvkit/detection.pb.h"
 #include "auvkit/mesh.pb.h"
 #include "auvkit/nav.pb.h"
+#include "auvkit/plan.pb.h"
 #include "auvkit/track.pb.h"
 #include "auvkit/truth.pb.h"
+#include "eval/coverage.h"
 #include "eval/grid.h"
 #include "eval/mesh.h"
 #include "eval/points.h"
@@ -41,6 +43,11 @@ std::vector<ObjectPoint> objects_from(const ::auvkit::Tracks& msg, bool all_stat
 // The inline arrays of a Mesh. Throws core::InputError when they are not whole triplets, an index is out
 // of range, or the mesh lives only in an attachment (load the PLY/OBJ/STL attachment instead).
 TriangleMesh mesh_from(const ::auvkit::Mesh& msg);
+
+// Coverage viewpoints: every waypoint of a CoveragePlan (position, yaw, pitch; roll 0), in tour order, or
+// the vehicle's pose of a NavState (yaw, pitch, roll from its orientation).
+std::vector<Viewpoint> viewpoints_from(const ::auvkit::CoveragePlan& msg);
+Viewpoint viewpoint_from(const ::auvkit::NavState& msg);
 
 // Which packed fields of a foxglove.Grid hold depth and its sigma (docs/format.md: map layers depth_m,
 // uncertainty_m; the channel metadata auvkit.grid.layer.<field>.nodata gives the empty value).

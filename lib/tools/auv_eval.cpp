@@ -1,17 +1,24 @@
 #include "tools/auv_eval.h"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <iostream>
+#include <limits>
 #include <map>
 
 #include "auvkit/detection.pb.h"
+#include "auvkit/mesh.pb.h"
 #include "auvkit/nav.pb.h"
+#include "auvkit/plan.pb.h"
 #include "auvkit/track.pb.h"
 #include "auvkit/truth.pb.h"
 #include "core/error.h"
+#include "eval/mesh_io.h"
 #include "eval/proto_adapters.h"
 #include "eval/tracking.h"
+#include "foxglove/Grid.pb.h"
+#include "geo/rotation.h"
 #include "msg/proto_io.h"
 #include "tools/log_io.h"
 #include "tools/log_reader.h"
@@ -400,6 +407,343 @@ core::Subcommand tracking_command() {
           }};
 }
 
+// -------------------------------------------------------------------------------------------- grid
+core::Subcommand grid_command() {
+  core::ToolSpec s;
+  s.name = "auv-eval grid";
+  s.purpose = "depth-grid accuracy: bias, RMSE, MAE, coverage and uncertainty calibration of a map";
+  s.usage = "[options] MAP.auv [TRUTH.auv]";
+  s.min_inputs = 1;
+  s.max_inputs = 2;
+  s.writes_output = false;
+  s.binary_output = false;
+  s.details =
+      "Reads the last foxglove.Grid on --topic of MAP.auv (depth in --depth-field, one-sigma uncertainty in\n"
+      "--sigma-field) and the last foxglove.Grid on --truth-topic of TRUTH.auv (or of MAP.auv when TRUTH is\n"
+      "omitted). When the lattices differ, the truth is interpolated bilinearly at the map's cell centres.\n"
+      "Prints bias, RMSE, MAE, coverage and the calibration verdict (docs/metrics.md), or JSON with --json.\n"
+      "Exit 3 when a file is missing or has no usable grid on the topic.";
+  auto& t = s.options;
+  t.add({.key = "topic",
+         .flag = "topic",
+         .short_flag = 't',
+         .default_value = "/map/depth",
+         .help = "estimated depth grid (exact topic name)",
+         .unit = "TOPIC"});
+  t.add({.key = "truth_topic",
+         .flag = "truth-topic",
+         .default_value = "/truth/seabed",
+         .help = "true seabed grid (exact topic name)",
+         .unit = "TOPIC"});
+  t.add({.key = "depth_field",
+         .flag = "depth-field",
+         .default_value = "depth_m",
+         .help = "packed field with the depth, in both grids",
+         .unit = "NAME"});
+  t.add({.key = "sigma_field",
+         .flag = "sigma-field",
+         .default_value = "uncertainty_m",
+         .help = "packed field of the map with the one-sigma depth uncertainty (absent: no calibration)",
+         .unit = "NAME"});
+  t.add({.key = "tolerance_1sigma",
+         .flag = "tolerance-1sigma",
+         .type = OptionType::kDouble,
+         .default_value = "0.05",
+         .help = "calibration tolerance t_1 on the fraction within 1 sigma",
+         .min = 0,
+         .max = 1});
+  t.add({.key = "tolerance_3sigma",
+         .flag = "tolerance-3sigma",
+         .type = OptionType::kDouble,
+         .default_value = "0.01",
+         .help = "calibration tolerance t_3 on the fraction within 3 sigma",
+         .min = 0,
+         .max = 1});
+  t.add({.key = "min_cells",
+         .flag = "min-cells",
+         .type = OptionType::kInt,
+         .default_value = "100",
+         .help = "fewer cells with a sigma give no calibration verdict",
+         .min = 1});
+  s.examples = {"auv-eval grid mission.auv",
+                "auv-eval grid map.auv truth.auv --topic /map/bathymetry --json"};
+  return {s, [](Invocation& inv) {
+            const std::string map_path = inv.inputs[0];
+            const std::string truth_path = inv.inputs.size() > 1 ? inv.inputs[1] : inv.inputs[0];
+            const std::string topic = inv.options.get_string("topic");
+            const std::string truth_topic = inv.options.get_string("truth_topic");
+            eval::GridEvalOptions o;
+            o.tolerance_1sigma = inv.options.get_double("tolerance_1sigma");
+            o.tolerance_3sigma = inv.options.get_double("tolerance_3sigma");
+            o.min_cells = static_cast<std::size_t>(inv.options.get_int("min_cells"));
+            o.validate();
+            eval::GridFields fields;
+            fields.depth = inv.options.get_string("depth_field");
+            fields.sigma = inv.options.get_string("sigma_field");
+            eval::GridFields truth_fields;
+            truth_fields.depth = fields.depth;
+            truth_fields.sigma.clear();
+
+            core::RunSummary summary("auv-eval grid");
+            const eval::DepthGrid estimate = read_depth_grid(map_path, topic, fields, summary);
+            eval::DepthGrid truth = read_depth_grid(truth_path, truth_topic, truth_fields, summary);
+            const bool resampled = !same_lattice(estimate, truth, o.geometry_tolerance_m);
+            if (resampled) truth = resample_depth_grid(truth, estimate);
+            const auto result = eval::evaluate_grid(estimate, truth, o);
+            summary.set("estimate", map_path + ":" + topic);
+            summary.set("truth", truth_path + ":" + truth_topic);
+            summary.set("truth_resampled", resampled);
+            summary.set("rmse_m", eval::json_number(result.error_m.rmse));
+            summary.set("verdict", eval::to_string(result.verdict));
+            summary.set("result", result.to_json());
+            return finish(inv, summary, result.brief());
+          }};
+}
+
+// -------------------------------------------------------------------------------------------- mesh
+core::Subcommand mesh_command() {
+  core::ToolSpec s;
+  s.name = "auv-eval mesh";
+  s.purpose = "mesh accuracy: accuracy, completeness, Chamfer, F-score, Hausdorff and watertightness";
+  s.usage = "[options] RECONSTRUCTION [TRUTH]";
+  s.min_inputs = 1;
+  s.max_inputs = 2;
+  s.writes_output = false;
+  s.binary_output = false;
+  s.details =
+      "Each input is a mesh file (.ply, .obj, .stl) or a .auv whose auvkit.Mesh messages are read: on the\n"
+      "topic matching --topic for the reconstruction, on --truth-topic for the truth (from RECONSTRUCTION\n"
+      "when TRUTH is omitted); meshes of different names on a topic (one per structure) are merged, the\n"
+      "latest of each name kept. Samples both surfaces uniformly (--samples, --seed) and\n"
+      "compares them by exact point-to-triangle distances (docs/metrics.md); F-score at --threshold.\n"
+      "Exit 3 when a file is missing, unreadable, or has no usable mesh.";
+  auto& t = s.options;
+  t.add({.key = "topic",
+         .flag = "topic",
+         .short_flag = 't',
+         .default_value = "^/mesh/[^/]+$",
+         .help = "reconstruction in a .auv: topics matching this regular expression",
+         .unit = "REGEX"});
+  t.add({.key = "truth_topic",
+         .flag = "truth-topic",
+         .default_value = "/truth/mesh",
+         .help = "truth in a .auv (exact topic name)",
+         .unit = "TOPIC"});
+  t.add({.key = "threshold",
+         .flag = "threshold",
+         .type = OptionType::kDouble,
+         .default_value = "0.1",
+         .help = "distance tau of precision, recall and F-score",
+         .unit = "m",
+         .min = 0});
+  t.add({.key = "samples",
+         .flag = "samples",
+         .type = OptionType::kInt,
+         .default_value = "100000",
+         .help = "points sampled on each surface",
+         .min = 1});
+  t.add({.key = "seed",
+         .flag = "seed",
+         .type = OptionType::kInt,
+         .default_value = "1",
+         .help = "sampling seed (same seed, same figures)",
+         .min = 0});
+  s.examples = {"auv-eval mesh mission.auv", "auv-eval mesh hull_poisson.ply hull_truth.stl --threshold 0.05",
+                "auv-eval mesh build.auv sim.auv --topic '^/mesh/hull$' --json | jq .result.fscore"};
+  return {s, [](Invocation& inv) {
+            const std::string rec_path = inv.inputs[0];
+            const std::string truth_path = inv.inputs.size() > 1 ? inv.inputs[1] : inv.inputs[0];
+            const std::string topic = inv.options.get_string("topic");
+            const std::string truth_topic = inv.options.get_string("truth_topic");
+            eval::MeshCompareOptions o;
+            o.threshold_m = inv.options.get_double("threshold");
+            o.samples = static_cast<std::size_t>(inv.options.get_int("samples"));
+            o.seed = static_cast<uint64_t>(inv.options.get_int("seed"));
+            o.validate();
+
+            core::RunSummary summary("auv-eval mesh");
+            const auto reconstruction = read_mesh(rec_path, topic, summary);
+            const auto truth = read_mesh(truth_path, exact_topic(truth_topic), summary);
+            eval::MeshEvalResult result;
+            try {
+              result = eval::evaluate_mesh(reconstruction, truth, o);
+            } catch (const core::InputError& e) {
+              // A mesh without area: name the inputs.
+              throw core::InputError(rec_path + " / " + truth_path, std::nullopt,
+                                     std::string(kTool) + ": " + e.detail());
+            }
+            summary.set("reconstruction", is_mesh_file(rec_path) ? rec_path : rec_path + ":" + topic);
+            summary.set("truth", is_mesh_file(truth_path) ? truth_path : truth_path + ":" + truth_topic);
+            summary.set("fscore", eval::json_number(result.comparison.fscore));
+            summary.set("chamfer_m", eval::json_number(result.comparison.chamfer_m));
+            summary.set("result", result.to_json());
+            return finish(inv, summary, result.brief());
+          }};
+}
+
+// ---------------------------------------------------------------------------------------- coverage
+core::Subcommand coverage_command() {
+  core::ToolSpec s;
+  s.name = "auv-eval coverage";
+  s.purpose = "plan coverage: the fraction of the true structure a plan's or trajectory's viewpoints see";
+  s.usage = "[options] PLAN.auv [TRUTH]";
+  s.min_inputs = 1;
+  s.max_inputs = 2;
+  s.writes_output = false;
+  s.binary_output = false;
+  s.details =
+      "Viewpoints are the waypoints of the last auvkit.CoveragePlan on --topic of PLAN.auv, or every\n"
+      "auvkit.NavState pose on it (a trajectory: --topic /truth/pose; thinned with --pose-interval). The\n"
+      "truth is a mesh file (.ply, .obj, .stl) or the auvkit.Mesh messages on --truth-topic of TRUTH (of\n"
+      "PLAN.auv when TRUTH is omitted; every structure, merged). auv-sim writes its plan on /plan/mission.\n"
+      "A surface point is covered when some viewpoint sees it within range,\n"
+      "field of view and incidence, unoccluded (docs/metrics.md); the fraction is estimated over --samples\n"
+      "points spread uniformly by area. Exit 3 when a file is missing or has no plan, trajectory or mesh.";
+  auto& t = s.options;
+  t.add({.key = "topic",
+         .flag = "topic",
+         .short_flag = 't',
+         .default_value = "/plan/coverage",
+         .help = "viewpoints: a CoveragePlan or NavState poses (exact topic name)",
+         .unit = "TOPIC"});
+  t.add({.key = "truth_topic",
+         .flag = "truth-topic",
+         .default_value = "/truth/mesh",
+         .help = "true structure in a .auv (exact topic name)",
+         .unit = "TOPIC"});
+  t.add({.key = "max_range",
+         .flag = "max-range",
+         .type = OptionType::kDouble,
+         .default_value = "30",
+         .help = "sensor maximum range",
+         .unit = "m",
+         .min = 0});
+  t.add({.key = "min_range",
+         .flag = "min-range",
+         .type = OptionType::kDouble,
+         .default_value = "0",
+         .help = "sensor minimum range",
+         .unit = "m",
+         .min = 0});
+  t.add({.key = "hfov_deg",
+         .flag = "hfov-deg",
+         .type = OptionType::kDouble,
+         .default_value = "60",
+         .help = "horizontal field of view, full width about the boresight",
+         .unit = "deg",
+         .min = 0,
+         .max = 360});
+  t.add({.key = "vfov_deg",
+         .flag = "vfov-deg",
+         .type = OptionType::kDouble,
+         .default_value = "20",
+         .help = "vertical field of view, full width about the boresight",
+         .unit = "deg",
+         .min = 0,
+         .max = 180});
+  t.add({.key = "max_incidence_deg",
+         .flag = "max-incidence-deg",
+         .type = OptionType::kDouble,
+         .default_value = "75",
+         .help = "largest angle between the view ray and the surface normal",
+         .unit = "deg",
+         .min = 0,
+         .max = 90});
+  t.add({.key = "sensor_yaw_deg",
+         .flag = "sensor-yaw-deg",
+         .type = OptionType::kDouble,
+         .default_value = "0",
+         .help = "boresight yaw relative to the bow (positive to starboard)",
+         .unit = "deg"});
+  t.add({.key = "sensor_pitch_deg",
+         .flag = "sensor-pitch-deg",
+         .type = OptionType::kDouble,
+         .default_value = "0",
+         .help = "boresight pitch relative to the vehicle (positive up; -90 looks down)",
+         .unit = "deg"});
+  t.add({.key = "samples",
+         .flag = "samples",
+         .type = OptionType::kInt,
+         .default_value = "20000",
+         .help = "surface points the fraction is estimated over",
+         .min = 1});
+  t.add({.key = "seed",
+         .flag = "seed",
+         .type = OptionType::kInt,
+         .default_value = "1",
+         .help = "sampling seed (same seed, same figures)",
+         .min = 0});
+  t.add({.key = "pose_interval",
+         .flag = "pose-interval",
+         .type = OptionType::kDouble,
+         .default_value = "0",
+         .help = "trajectory: keep a pose at least this long after the last kept one (0 = every pose)",
+         .unit = "s",
+         .min = 0});
+  t.add(
+      {.key = "leg_spacing",
+       .flag = "leg-spacing",
+       .type = OptionType::kDouble,
+       .default_value = "0",
+       .help =
+           "plan: also look from points this far apart along each leg between waypoints (0 = waypoints only)",
+       .unit = "m",
+       .min = 0});
+  t.add({.key = "per_viewpoint",
+         .flag = "per-viewpoint",
+         .type = OptionType::kBool,
+         .default_value = "false",
+         .help = "also report each viewpoint's visible fraction and gain (JSON)"});
+  s.examples = {"auv-eval coverage plan.auv sim.auv --max-range 20 --hfov-deg 120 --vfov-deg 20",
+                "auv-eval coverage sim.auv --topic /truth/pose --sensor-yaw-deg 90 --json | jq "
+                ".result.coverage_fraction",
+                "auv-eval coverage plan.auv hull.stl --sensor-pitch-deg -30"};
+  return {s, [](Invocation& inv) {
+            const std::string plan_path = inv.inputs[0];
+            const std::string truth_path = inv.inputs.size() > 1 ? inv.inputs[1] : inv.inputs[0];
+            const std::string topic = inv.options.get_string("topic");
+            const std::string truth_topic = inv.options.get_string("truth_topic");
+            eval::CoverageOptions o;
+            o.sensor.max_range_m = inv.options.get_double("max_range");
+            o.sensor.min_range_m = inv.options.get_double("min_range");
+            o.sensor.horizontal_fov_rad = geo::deg_to_rad(inv.options.get_double("hfov_deg"));
+            o.sensor.vertical_fov_rad = geo::deg_to_rad(inv.options.get_double("vfov_deg"));
+            o.sensor.max_incidence_rad = geo::deg_to_rad(inv.options.get_double("max_incidence_deg"));
+            o.sensor.mounting_yaw_rad = geo::deg_to_rad(inv.options.get_double("sensor_yaw_deg"));
+            o.sensor.mounting_pitch_rad = geo::deg_to_rad(inv.options.get_double("sensor_pitch_deg"));
+            o.samples = static_cast<std::size_t>(inv.options.get_int("samples"));
+            o.seed = static_cast<uint64_t>(inv.options.get_int("seed"));
+            o.per_viewpoint = inv.options.get_bool("per_viewpoint");
+            o.validate();
+
+            core::RunSummary summary("auv-eval coverage");
+            const PlanViewpoints plan =
+                read_viewpoints(plan_path, topic, inv.options.get_double("pose_interval"),
+                                inv.options.get_double("leg_spacing"), summary);
+            const auto truth = read_mesh(truth_path, exact_topic(truth_topic), summary);
+            eval::CoverageResult result;
+            try {
+              result = eval::evaluate_coverage(truth, plan.viewpoints, o);
+            } catch (const core::InputError& e) {
+              throw core::InputError(truth_path, std::nullopt, std::string(kTool) + ": " + e.detail());
+            }
+            summary.set("plan", plan_path + ":" + topic);
+            summary.set("viewpoint_source", plan.source);
+            summary.set("truth", is_mesh_file(truth_path) ? truth_path : truth_path + ":" + truth_topic);
+            summary.set("coverage_fraction", eval::json_number(result.coverage_fraction));
+            if (plan.plan_coverage)
+              summary.set("plan_coverage_fraction", eval::json_number(*plan.plan_coverage));
+            auto j = result.to_json();
+            j["viewpoint_source"] = plan.source;
+            if (plan.plan_coverage) j["plan_coverage_fraction"] = eval::json_number(*plan.plan_coverage);
+            summary.set("result", std::move(j));
+            std::string table = result.brief();
+            if (plan.plan_coverage)
+              table += eval::format_rows({eval::row("coverage.plan_stated_fraction", *plan.plan_coverage)});
+            return finish(inv, summary, table);
+          }};
+}
+
 }  // namespace
 
 eval::Trajectory read_trajectory(const std::string& path, const std::string& topic,
@@ -510,14 +854,221 @@ std::map<uint64_t, std::vector<eval::ObjectPoint>> read_truth_snapshots(const st
   return out;
 }
 
+eval::DepthGrid read_depth_grid(const std::string& path, const std::string& topic, eval::GridFields fields,
+                                core::RunSummary& summary) {
+  ::foxglove::Grid grid;
+  std::optional<eval::DepthGrid> last;
+  std::string last_problem;
+  const uint64_t seen = for_each_message(path, exact_topic(topic), summary, [&](const log::MessageView& m) {
+    if (!msg::parse(m, grid)) return;
+    eval::GridFields f = fields;
+    const auto nodata = m.channel->metadata.find("auvkit.grid.layer." + fields.depth + ".nodata");
+    if (nodata != m.channel->metadata.end()) {
+      try {
+        f.nodata = std::stod(nodata->second);
+      } catch (const std::exception&) {
+        throw core::InputError(
+            path, m.offset,
+            std::string(kTool) + ": channel " + topic + " has nodata '" + nodata->second + "', not a number");
+      }
+    }
+    try {
+      last = eval::depth_grid_from(grid, f);
+    } catch (const core::InputError& e) {
+      last_problem = e.detail();
+      throw;
+    }
+  });
+  if (seen == 0)
+    throw core::InputError(path, std::nullopt, std::string(kTool) + ": no message on topic " + topic);
+  if (!last) {
+    throw core::InputError(path, std::nullopt,
+                           std::string(kTool) + ": no usable foxglove.Grid on topic " + topic +
+                               (last_problem.empty() ? std::string() : " (" + last_problem + ")"));
+  }
+  return *last;
+}
+
+bool same_lattice(const eval::DepthGrid& a, const eval::DepthGrid& b, double tolerance_m) {
+  return a.rows == b.rows && a.columns == b.columns && std::abs(a.origin_x_m - b.origin_x_m) <= tolerance_m &&
+         std::abs(a.origin_y_m - b.origin_y_m) <= tolerance_m &&
+         std::abs(a.cell_size_x_m - b.cell_size_x_m) <= tolerance_m &&
+         std::abs(a.cell_size_y_m - b.cell_size_y_m) <= tolerance_m &&
+         std::abs(geo::angle_diff(a.yaw_rad, b.yaw_rad)) * 1000.0 <= tolerance_m;
+}
+
+eval::DepthGrid resample_depth_grid(const eval::DepthGrid& source, const eval::DepthGrid& lattice) {
+  constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+  eval::DepthGrid out = lattice;
+  out.sigma_m.clear();
+  out.depth_m.assign(lattice.rows * lattice.columns, kNaN);
+  if (source.rows == 0 || source.columns == 0 || source.depth_m.size() != source.rows * source.columns)
+    return out;
+  // World point of a lattice cell centre:  w = o_l + Rz(yaw_l) ((c + 1/2) dx_l, (r + 1/2) dy_l);
+  // in the source's continuous cell coordinates:  (g_x, g_y) = Rz(-yaw_s) (w - o_s),
+  //   f_c = g_x / dx_s - 1/2,  f_r = g_y / dy_s - 1/2   (cell centres at integers).
+  const double cl = std::cos(lattice.yaw_rad), sl = std::sin(lattice.yaw_rad);
+  const double cs = std::cos(source.yaw_rad), ss = std::sin(source.yaw_rad);
+  const auto cols = static_cast<double>(source.columns), rows = static_cast<double>(source.rows);
+  // One axis: the lower index and the weight of the upper one, or false outside the grid.
+  auto axis = [](double f, double n, std::size_t& i0, double& w) {
+    if (!(f >= -0.5 && f <= n - 0.5)) return false;
+    f = std::clamp(f, 0.0, n - 1.0);
+    i0 = static_cast<std::size_t>(std::min(std::floor(f), std::max(0.0, n - 2.0)));
+    w = f - static_cast<double>(i0);
+    return true;
+  };
+  for (std::size_t r = 0; r < lattice.rows; ++r) {
+    for (std::size_t c = 0; c < lattice.columns; ++c) {
+      const double lx = (static_cast<double>(c) + 0.5) * lattice.cell_size_x_m;
+      const double ly = (static_cast<double>(r) + 0.5) * lattice.cell_size_y_m;
+      const double wx = lattice.origin_x_m + cl * lx - sl * ly - source.origin_x_m;
+      const double wy = lattice.origin_y_m + sl * lx + cl * ly - source.origin_y_m;
+      const double gx = cs * wx + ss * wy, gy = -ss * wx + cs * wy;
+      std::size_t c0 = 0, r0 = 0;
+      double wc = 0, wr = 0;
+      if (!axis(gx / source.cell_size_x_m - 0.5, cols, c0, wc) ||
+          !axis(gy / source.cell_size_y_m - 0.5, rows, r0, wr))
+        continue;
+      double sum = 0.0;
+      bool empty = false;
+      for (int dr = 0; dr <= 1; ++dr) {
+        for (int dc = 0; dc <= 1; ++dc) {
+          const double weight = (dr ? wr : 1 - wr) * (dc ? wc : 1 - wc);
+          if (weight == 0.0) continue;  // also keeps a 1-wide grid inside its bounds
+          const double z = source.depth_m[source.index(r0 + dr, c0 + dc)];
+          if (!std::isfinite(z)) empty = true;
+          sum += weight * z;
+        }
+      }
+      if (!empty) out.depth_m[out.index(r, c)] = sum;
+    }
+  }
+  return out;
+}
+
+bool is_mesh_file(const std::string& path) {
+  const auto dot = path.find_last_of('.');
+  if (dot == std::string::npos || path.find_first_of("/\\", dot) != std::string::npos) return false;
+  std::string ext = path.substr(dot + 1);
+  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return ext == "ply" || ext == "obj" || ext == "stl";
+}
+
+eval::TriangleMesh read_mesh(const std::string& path, const std::string& topic_regex,
+                             core::RunSummary& summary) {
+  if (is_mesh_file(path)) return eval::load_mesh(path);
+  // By topic, then by mesh name: auv-sim writes one message per structure on /truth/mesh, and a later
+  // message with the same name replaces an earlier one (a re-published model).
+  std::map<std::string, std::map<std::string, eval::TriangleMesh>> by_topic;
+  ::auvkit::Mesh msg;
+  std::string problem;
+  const uint64_t seen = for_each_message(path, topic_regex, summary, [&](const log::MessageView& m) {
+    if (!msg::parse(m, msg)) return;
+    try {
+      by_topic[m.channel->topic][msg.name()] = eval::mesh_from(msg);
+    } catch (const core::InputError& e) {
+      problem = m.channel->topic + ": " + e.detail();
+      throw;
+    }
+  });
+  if (seen == 0)
+    throw core::InputError(path, std::nullopt,
+                           std::string(kTool) + ": no message on topics matching " + topic_regex);
+  if (by_topic.empty()) {
+    throw core::InputError(path, std::nullopt,
+                           std::string(kTool) + ": no usable auvkit.Mesh on topics matching " + topic_regex +
+                               (problem.empty() ? std::string() : " (" + problem + ")"));
+  }
+  if (by_topic.size() > 1) {
+    throw core::InputError(path, std::nullopt,
+                           std::string(kTool) + ": meshes on " + by_topic.begin()->first + " and " +
+                               std::next(by_topic.begin())->first + ": choose one with --topic");
+  }
+  // The union of the named meshes (structures) on the topic.
+  eval::TriangleMesh out;
+  for (const auto& [name, mesh] : by_topic.begin()->second) {
+    const auto base = static_cast<uint32_t>(out.vertices_m.size());
+    out.vertices_m.insert(out.vertices_m.end(), mesh.vertices_m.begin(), mesh.vertices_m.end());
+    for (const auto& t : mesh.triangles) out.triangles.push_back({t[0] + base, t[1] + base, t[2] + base});
+  }
+  return out;
+}
+
+std::vector<eval::Viewpoint> densify_legs(const std::vector<eval::Viewpoint>& waypoints, double spacing_m) {
+  if (!(spacing_m > 0.0) || waypoints.size() < 2) return waypoints;
+  std::vector<eval::Viewpoint> out;
+  for (std::size_t i = 0; i + 1 < waypoints.size(); ++i) {
+    const eval::Viewpoint& a = waypoints[i];
+    const eval::Viewpoint& b = waypoints[i + 1];
+    const double length = (b.position_m - a.position_m).norm();
+    const auto steps = static_cast<std::size_t>(std::max(1.0, std::ceil(length / spacing_m)));
+    const double turn = geo::angle_diff(b.yaw_rad, a.yaw_rad);
+    for (std::size_t k = 0; k < steps; ++k) {  // b is the next leg's start (or added last)
+      const double s = static_cast<double>(k) / static_cast<double>(steps);
+      eval::Viewpoint v;
+      v.position_m = a.position_m + s * (b.position_m - a.position_m);
+      v.yaw_rad = geo::wrap_pi(a.yaw_rad + s * turn);
+      v.pitch_rad = a.pitch_rad + s * (b.pitch_rad - a.pitch_rad);
+      v.roll_rad = a.roll_rad + s * (b.roll_rad - a.roll_rad);
+      out.push_back(v);
+    }
+  }
+  out.push_back(waypoints.back());
+  return out;
+}
+
+PlanViewpoints read_viewpoints(const std::string& path, const std::string& topic, double min_interval_s,
+                               double leg_spacing_m, core::RunSummary& summary) {
+  ::auvkit::CoveragePlan plan_msg;
+  ::auvkit::NavState nav;
+  std::optional<::auvkit::CoveragePlan> plan;
+  std::map<uint64_t, eval::Viewpoint> poses;  // by stamp
+  const uint64_t seen = for_each_message(path, exact_topic(topic), summary, [&](const log::MessageView& m) {
+    if (msg::parse(m, plan_msg)) {
+      plan = plan_msg;
+    } else if (msg::parse(m, nav)) {
+      poses[nav.stamp_ns() != 0 ? nav.stamp_ns() : m.log_time] = eval::viewpoint_from(nav);
+    }
+  });
+  if (seen == 0)
+    throw core::InputError(path, std::nullopt, std::string(kTool) + ": no message on topic " + topic);
+  PlanViewpoints out;
+  if (plan) {
+    out.source = "plan";
+    out.viewpoints = densify_legs(eval::viewpoints_from(*plan), leg_spacing_m);
+    if (plan->coverage_fraction() > 0.0) out.plan_coverage = plan->coverage_fraction();
+    if (out.viewpoints.empty())
+      throw core::InputError(path, std::nullopt,
+                             std::string(kTool) + ": the CoveragePlan on " + topic + " has no waypoints");
+    return out;
+  }
+  if (poses.empty()) {
+    throw core::InputError(
+        path, std::nullopt,
+        std::string(kTool) + ": no auvkit.CoveragePlan or auvkit.NavState on topic " + topic);
+  }
+  out.source = "trajectory";
+  const auto interval_ns = static_cast<uint64_t>(std::llround(min_interval_s * 1e9));
+  std::optional<uint64_t> last_kept;
+  for (const auto& [stamp, v] : poses) {
+    if (last_kept && stamp - *last_kept < interval_ns) continue;
+    out.viewpoints.push_back(v);
+    last_kept = stamp;
+  }
+  return out;
+}
+
 std::vector<core::Subcommand> auv_eval_commands() {
-  return {trajectory_command(), detections_command(), tracking_command()};
+  return {trajectory_command(), detections_command(), tracking_command(),
+          grid_command(),       mesh_command(),       coverage_command()};
 }
 
 int auv_eval_main(int argc, char** argv) {
-  return core::run_subcommands(
-      kTool, "measure auvkit products against ground truth (trajectories, detections, tracks)",
-      auv_eval_commands(), argc, argv);
+  return core::run_subcommands(kTool,
+                               "measure auvkit products against ground truth (trajectories, detections, "
+                               "tracks, grids, meshes, coverage)",
+                               auv_eval_commands(), argc, argv);
 }
 
 }  // namespace auvkit::tools

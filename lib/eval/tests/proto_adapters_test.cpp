@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
 #include <cmath>
 #include <cstring>
 
@@ -117,6 +118,41 @@ TEST(ProtoAdapters, UnpacksGridFieldsWithNoData) {
   g.set_row_stride(20);  // one row of 20 bytes, but its third cell's depth ends at byte 2 * 12 + 4 = 28
   g.set_data(std::string(20, '\0'));
   EXPECT_THROW(depth_grid_from(g, {}), core::InputError);
+}
+
+TEST(ProtoAdapters, ViewpointsComeFromWaypointsAndNavStates) {
+  ::auvkit::CoveragePlan plan;
+  for (int i = 0; i < 3; ++i) {
+    auto* w = plan.add_waypoints();
+    w->mutable_position_m()->set_x(10.0 * i);
+    w->mutable_position_m()->set_z(5.0);
+    w->set_yaw_rad(0.1 * i);
+    w->set_pitch_rad(-0.2);
+  }
+  const auto v = viewpoints_from(plan);
+  ASSERT_EQ(v.size(), 3u);
+  EXPECT_DOUBLE_EQ(v[2].position_m.x(), 20.0);
+  EXPECT_DOUBLE_EQ(v[2].position_m.z(), 5.0);
+  EXPECT_DOUBLE_EQ(v[2].yaw_rad, 0.2);
+  EXPECT_DOUBLE_EQ(v[1].pitch_rad, -0.2);
+  EXPECT_DOUBLE_EQ(v[1].roll_rad, 0.0);
+  // A NavState's orientation: yaw 90 deg, pitch -30 deg, roll 10 deg (ZYX) come back as such.
+  ::auvkit::NavState nav;
+  nav.mutable_position_m()->set_y(3.0);
+  const Eigen::Quaterniond q = Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitZ()) *
+                               Eigen::AngleAxisd(-M_PI / 6, Eigen::Vector3d::UnitY()) *
+                               Eigen::AngleAxisd(M_PI / 18, Eigen::Vector3d::UnitX());
+  nav.mutable_orientation()->set_w(q.w());
+  nav.mutable_orientation()->set_x(q.x());
+  nav.mutable_orientation()->set_y(q.y());
+  nav.mutable_orientation()->set_z(q.z());
+  const Viewpoint p = viewpoint_from(nav);
+  EXPECT_DOUBLE_EQ(p.position_m.y(), 3.0);
+  EXPECT_NEAR(p.yaw_rad, M_PI / 2, 1e-12);
+  EXPECT_NEAR(p.pitch_rad, -M_PI / 6, 1e-12);
+  EXPECT_NEAR(p.roll_rad, M_PI / 18, 1e-12);
+  // Unset orientation: level, north.
+  EXPECT_DOUBLE_EQ(viewpoint_from(::auvkit::NavState{}).yaw_rad, 0.0);
 }
 
 }  // namespace

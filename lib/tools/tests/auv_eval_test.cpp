@@ -1,17 +1,26 @@
 // auv-eval end to end: the built binary on small .auv files with known answers (a trajectory with a known
 // offset and rotation, detections with a known number of matches).
+#include "tools/auv_eval.h"
+
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
 #include <cmath>
+#include <fstream>
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <regex>
+#include <sstream>
 
 #include "auvkit/detection.pb.h"
+#include "auvkit/mesh.pb.h"
 #include "auvkit/nav.pb.h"
+#include "auvkit/plan.pb.h"
 #include "auvkit/track.pb.h"
 #include "auvkit/truth.pb.h"
 #include "core/io.h"
+#include "eval/mesh_io.h"
+#include "foxglove/Grid.pb.h"
 #include "log/mcap.h"
 #include "msg/proto_io.h"
 #include "testing/testing.h"
@@ -327,6 +336,7 @@ TEST_F(AuvEvalCli, HelpListsCommandsAndOptions) {
   EXPECT_NE(top.out.find("trajectory"), std::string::npos) << top.out;
   EXPECT_NE(top.out.find("detections"), std::string::npos) << top.out;
   EXPECT_NE(top.out.find("tracking"), std::string::npos) << top.out;
+  for (const char* cmd : {"grid", "mesh", "coverage"}) EXPECT_NE(top.out.find(cmd), std::string::npos) << cmd;
   const auto traj = run_command(shell_quote(auv_eval()) + " trajectory --help");
   EXPECT_EQ(traj.exit_code, 0);
   for (const char* flag : {"--topic", "--truth-topic", "--align", "--rpe-delta"})
@@ -335,6 +345,391 @@ TEST_F(AuvEvalCli, HelpListsCommandsAndOptions) {
   EXPECT_EQ(det.exit_code, 0);
   for (const char* flag : {"--radius", "--truth-topic", "--min-score", "--per-class"})
     EXPECT_NE(det.out.find(flag), std::string::npos) << flag;
+}
+
+// ------------------------------------------------------------------------- grid, mesh, coverage
+//
+// grid.auv: /map/depth, a 10 x 10 grid of 1 m cells at the origin with depth = truth + e, e = +0.3 m on the
+// cells with even row + column and -0.1 m on the others (bias 0.1, RMSE sqrt(0.05), MAE 0.2), sigma 10 m
+// (far too cautious: under-confident); /truth/seabed on the same lattice, depth 20 + 0.5 x + 0.25 y.
+// fine_truth.auv: /truth/seabed of the same plane on 0.5 m cells from (-1, -1): bilinear interpolation of
+// a plane is exact, so the figures are the same after resampling.
+// plate.auv: /mesh/plate, the 10 m x 10 m plate z = 0.05 m; plate.ply: the plate z = 0 (the truth).
+// plan.auv: /truth/mesh, a 10 m x 10 m wall at x = 20 m (y in [-5, 5], z in [5, 15]); /plan/coverage, one
+// waypoint at (0, 0, 10) facing north (the wall is within 14 deg of the boresight both ways);
+// /plan/half, the same yawed 30 deg to starboard (the port edge of a 60 deg beam splits the wall);
+// /truth/pose, 11 poses moving east from y = -2 to 2 m, facing north. wall.obj: the wall as a file.
+
+const double kDeg = kPi / 180.0;
+
+double plane_depth(double x, double y) { return 20.0 + 0.5 * x + 0.25 * y; }
+
+// A foxglove.Grid of FLOAT64 depth_m (and uncertainty_m when sigma > 0), square cells, yawed about down.
+foxglove::Grid make_grid(std::size_t rows, std::size_t cols, double cell, double x0, double y0, double yaw,
+                         const std::function<double(std::size_t r, std::size_t c, double x, double y)>& depth,
+                         double sigma) {
+  foxglove::Grid g;
+  g.mutable_pose()->mutable_position()->set_x(x0);
+  g.mutable_pose()->mutable_position()->set_y(y0);
+  g.mutable_pose()->mutable_orientation()->set_w(std::cos(yaw / 2));
+  g.mutable_pose()->mutable_orientation()->set_z(std::sin(yaw / 2));
+  g.set_column_count(static_cast<uint32_t>(cols));
+  g.mutable_cell_size()->set_x(cell);
+  g.mutable_cell_size()->set_y(cell);
+  const uint32_t stride = sigma > 0 ? 16 : 8;
+  g.set_cell_stride(stride);
+  g.set_row_stride(static_cast<uint32_t>(cols) * stride);
+  auto* f = g.add_fields();
+  f->set_name("depth_m");
+  f->set_offset(0);
+  f->set_type(foxglove::PackedElementField::FLOAT64);
+  if (sigma > 0) {
+    f = g.add_fields();
+    f->set_name("uncertainty_m");
+    f->set_offset(8);
+    f->set_type(foxglove::PackedElementField::FLOAT64);
+  }
+  std::string data;
+  for (std::size_t r = 0; r < rows; ++r) {
+    for (std::size_t c = 0; c < cols; ++c) {
+      const double gx = (c + 0.5) * cell, gy = (r + 0.5) * cell;
+      const double x = x0 + std::cos(yaw) * gx - std::sin(yaw) * gy;
+      const double y = y0 + std::sin(yaw) * gx + std::cos(yaw) * gy;
+      const double z = depth(r, c, x, y);
+      data.append(reinterpret_cast<const char*>(&z), 8);
+      if (sigma > 0) data.append(reinterpret_cast<const char*>(&sigma), 8);
+    }
+  }
+  g.set_data(data);
+  return g;
+}
+
+void set_mesh(::auvkit::Mesh& m, const eval::TriangleMesh& mesh) {
+  for (const auto& v : mesh.vertices_m) {
+    m.add_positions_m(static_cast<float>(v.x()));
+    m.add_positions_m(static_cast<float>(v.y()));
+    m.add_positions_m(static_cast<float>(v.z()));
+  }
+  for (const auto& t : mesh.triangles)
+    for (uint32_t k : t) m.add_triangles(k);
+}
+
+eval::TriangleMesh rectangle(const Eigen::Vector3d& centre, const Eigen::Vector3d& u,
+                             const Eigen::Vector3d& v) {
+  eval::TriangleMesh m;
+  m.vertices_m = {centre - u - v, centre + u - v, centre + u + v, centre - u + v};
+  m.triangles = {{0, 1, 2}, {0, 2, 3}};
+  return m;
+}
+
+eval::TriangleMesh wall_mesh() { return rectangle({20, 0, 10}, {0, 5, 0}, {0, 0, 5}); }
+
+class AuvEvalProducts : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new testing::TempDir();
+    const uint64_t t0 = 1'700'000'000 * kSecond;
+    write(path("grid.auv"), [&](msg::ProtoWriter& out) {
+      out.write("/map/depth", t0,
+                make_grid(
+                    10, 10, 1.0, 0, 0, 0,
+                    [](std::size_t r, std::size_t c, double x, double y) {
+                      return plane_depth(x, y) + ((r + c) % 2 == 0 ? 0.3 : -0.1);
+                    },
+                    10.0));
+      out.write(
+          "/truth/seabed", t0,
+          make_grid(
+              10, 10, 1.0, 0, 0, 0, [](auto, auto, double x, double y) { return plane_depth(x, y); }, 0));
+    });
+    write(path("fine_truth.auv"), [&](msg::ProtoWriter& out) {
+      out.write(
+          "/truth/seabed", t0,
+          make_grid(
+              24, 24, 0.5, -1, -1, 0, [](auto, auto, double x, double y) { return plane_depth(x, y); }, 0));
+    });
+    write(path("plate.auv"), [&](msg::ProtoWriter& out) {
+      ::auvkit::Mesh m;
+      m.set_name("plate");
+      set_mesh(m, rectangle({5, 5, 0.05}, {5, 0, 0}, {0, 5, 0}));
+      out.write("/mesh/plate", t0, m);
+    });
+    eval::save_ply(rectangle({5, 5, 0}, {5, 0, 0}, {0, 5, 0}), path("plate.ply"));
+    write(path("plan.auv"), [&](msg::ProtoWriter& out) {
+      ::auvkit::Mesh m;
+      set_mesh(m, wall_mesh());
+      out.write("/truth/mesh", t0, m);
+      // /truth/structures: "wall" first far away, then re-published at the wall's place, and "back", the
+      // same wall behind the vehicle (x = -20 m): merged, 200 m^2 of which the plan sees half.
+      auto structure = [&](const std::string& name, double x) {
+        ::auvkit::Mesh s;
+        s.set_name(name);
+        set_mesh(s, rectangle({x, 0, 10}, {0, 5, 0}, {0, 0, 5}));
+        out.write("/truth/structures", t0, s);
+      };
+      structure("wall", 200);
+      structure("back", -20);
+      structure("wall", 20);
+      for (const auto& [topic, yaw_deg] : {std::pair{"/plan/coverage", 0.0}, std::pair{"/plan/half", 30.0}}) {
+        ::auvkit::CoveragePlan plan;
+        plan.set_coverage_fraction(0.9);
+        auto* w = plan.add_waypoints();
+        w->mutable_position_m()->set_z(10);
+        w->set_yaw_rad(yaw_deg * kDeg);
+        out.write(topic, t0, plan);
+      }
+      // /plan/strip: two waypoints 20 m apart on the line x = 0 (y = -10 and y = 10) facing north, beyond
+      // either side of the wall: a 10 deg beam sees nothing of it from them (it reaches 1.75 m either side at
+      // 20 m), but from points every 0.5 m along the leg it sweeps the whole wall.
+      ::auvkit::CoveragePlan strip;
+      for (double y : {-10.0, 10.0}) {
+        auto* w = strip.add_waypoints();
+        w->mutable_position_m()->set_y(y);
+        w->mutable_position_m()->set_z(10);
+      }
+      out.write("/plan/strip", t0, strip);
+      for (int i = 0; i <= 10; ++i) {
+        ::auvkit::NavState nav;
+        set_pose(nav, t0 + i * kSecond, {0, -2 + 0.4 * i, 10}, Eigen::Quaterniond::Identity());
+        out.write("/truth/pose", t0 + i * kSecond, nav);
+      }
+    });
+    std::ofstream(path("wall.obj")) << "v 20 -5 5\nv 20 5 5\nv 20 5 15\nv 20 -5 15\nf 1 2 3 4\n";
+    std::ofstream(path("bad.stl")) << "this is not a mesh";
+  }
+  static void TearDownTestSuite() { delete dir_; }
+  static std::string path(const std::string& name) { return (*dir_ / name).string(); }
+
+  static void write(const std::string& file, const std::function<void(msg::ProtoWriter&)>& body) {
+    auto sink = core::open_file_sink(file);
+    {
+      log::McapWriter mcap(*sink);
+      msg::ProtoWriter out(mcap);
+      body(out);
+      mcap.close();
+    }
+    sink->commit();
+  }
+
+  static nlohmann::json run_json(const std::string& args, int expected_exit = 0) {
+    const auto r = run_command(shell_quote(auv_eval()) + " " + args + " --json");
+    EXPECT_EQ(r.exit_code, expected_exit) << args << "\n" << r.err;
+    if (r.exit_code != 0) return {};
+    return nlohmann::json::parse(r.out);
+  }
+
+  static testing::TempDir* dir_;
+};
+testing::TempDir* AuvEvalProducts::dir_ = nullptr;
+
+void expect_grid_figures(const nlohmann::json& r) {
+  EXPECT_EQ(r["valid_cells"], 100);
+  EXPECT_NEAR(r["coverage"].get<double>(), 1.0, 1e-12);
+  EXPECT_NEAR(r["bias_m"].get<double>(), 0.1, 1e-9);
+  EXPECT_NEAR(r["rmse_m"].get<double>(), std::sqrt(0.05), 1e-9);
+  EXPECT_NEAR(r["mae_m"].get<double>(), 0.2, 1e-9);
+  EXPECT_NEAR(r["max_error_m"].get<double>(), 0.3, 1e-9);
+  EXPECT_EQ(r["calibration"]["cells"], 100);
+  EXPECT_DOUBLE_EQ(r["calibration"]["within_sigma"][0].get<double>(), 1.0);  // sigma 10 m, errors < 0.3 m
+  EXPECT_EQ(r["calibration"]["verdict"], "under_confident");
+}
+
+TEST_F(AuvEvalProducts, GridReportsTheKnownBiasRmseAndVerdict) {
+  const auto j = run_json("grid " + shell_quote(path("grid.auv")));
+  ASSERT_TRUE(j.is_object());
+  EXPECT_EQ(j["truth_resampled"], false);
+  expect_grid_figures(j["result"]);
+}
+
+TEST_F(AuvEvalProducts, GridResamplesATruthOnAnotherLattice) {
+  const auto j =
+      run_json("grid " + shell_quote(path("grid.auv")) + " " + shell_quote(path("fine_truth.auv")));
+  ASSERT_TRUE(j.is_object());
+  EXPECT_EQ(j["truth_resampled"], true);
+  expect_grid_figures(j["result"]);
+  // The table names the figures.
+  const auto r = run_command(shell_quote(auv_eval()) + " grid " + shell_quote(path("grid.auv")));
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("under_confident"), std::string::npos) << r.out;
+}
+
+TEST(AuvEvalResample, BilinearResamplingOfARotatedGridIsExactForAPlane) {
+  // The source turned 90 deg (its x axis points east), 0.5 m cells from (12, -2): covers x in [2, 12],
+  // y in [-2, 10]; the lattice (1 m cells from the origin, 10 x 10) is inside it except the first column.
+  const auto source_msg = make_grid(
+      20, 24, 0.5, 12, -2, kPi / 2, [](auto, auto, double x, double y) { return plane_depth(x, y); }, 0);
+  const eval::DepthGrid source = eval::depth_grid_from(source_msg);
+  eval::DepthGrid lattice;
+  lattice.rows = lattice.columns = 10;
+  lattice.depth_m.assign(100, 0.0);
+  const eval::DepthGrid out = resample_depth_grid(source, lattice);
+  ASSERT_EQ(out.depth_m.size(), 100u);
+  for (std::size_t r = 0; r < 10; ++r) {
+    for (std::size_t c = 0; c < 10; ++c) {
+      const double z = out.depth_m[out.index(r, c)];
+      if (c < 2) {
+        EXPECT_TRUE(std::isnan(z)) << r << " " << c;  // x = 0.5, 1.5: outside the source
+      } else {
+        EXPECT_NEAR(z, plane_depth(c + 0.5, r + 0.5), 1e-9) << r << " " << c;
+      }
+    }
+  }
+  EXPECT_FALSE(same_lattice(source, lattice));
+  EXPECT_TRUE(same_lattice(lattice, lattice));
+}
+
+TEST_F(AuvEvalProducts, MeshOffsetByFiveCentimetresHasThoseDistances) {
+  const auto j = run_json("mesh " + shell_quote(path("plate.auv")) + " " + shell_quote(path("plate.ply")) +
+                          " --samples 2000 --threshold 0.1");
+  ASSERT_TRUE(j.is_object());
+  const auto& r = j["result"];
+  EXPECT_NEAR(r["accuracy_m"]["mean"].get<double>(), 0.05, 1e-6);
+  EXPECT_NEAR(r["completeness_m"]["max"].get<double>(), 0.05, 1e-6);
+  EXPECT_NEAR(r["chamfer_m"].get<double>(), 0.05, 1e-6);
+  EXPECT_NEAR(r["hausdorff_m"].get<double>(), 0.05, 1e-6);
+  EXPECT_NEAR(r["truth_area_m2"].get<double>(), 100.0, 1e-9);
+  EXPECT_DOUBLE_EQ(r["fscore"].get<double>(), 1.0);
+  EXPECT_EQ(r["topology"]["boundary_edges"], 4);  // an open plate
+  EXPECT_EQ(r["topology"]["watertight"], false);
+  // Below the offset nothing matches.
+  const auto tight = run_json("mesh " + shell_quote(path("plate.auv")) + " " +
+                              shell_quote(path("plate.ply")) + " --samples 2000 --threshold 0.01");
+  ASSERT_TRUE(tight.is_object());
+  EXPECT_DOUBLE_EQ(tight["result"]["fscore"].get<double>(), 0.0);
+  // Swapped (files in either place), and the truth from a .auv topic.
+  const auto swapped = run_json("mesh " + shell_quote(path("plate.ply")) + " " +
+                                shell_quote(path("plate.auv")) + " --truth-topic /mesh/plate --samples 2000");
+  ASSERT_TRUE(swapped.is_object());
+  EXPECT_NEAR(swapped["result"]["chamfer_m"].get<double>(), 0.05, 1e-6);
+}
+
+TEST_F(AuvEvalProducts, CoverageOfAPlanFacingTheWallIsComplete) {
+  const std::string sensor = " --hfov-deg 60 --vfov-deg 40 --max-range 30 --samples 4000";
+  const auto j = run_json("coverage " + shell_quote(path("plan.auv")) + sensor);
+  ASSERT_TRUE(j.is_object());
+  const auto& r = j["result"];
+  EXPECT_EQ(r["viewpoint_source"], "plan");
+  EXPECT_EQ(r["viewpoints"], 1);
+  EXPECT_DOUBLE_EQ(r["coverage_fraction"].get<double>(), 1.0);
+  EXPECT_NEAR(r["covered_area_m2"].get<double>(), 100.0, 1e-9);
+  EXPECT_DOUBLE_EQ(r["plan_coverage_fraction"].get<double>(), 0.9);  // the plan's own claim, for comparison
+  // Out of range: nothing.
+  const auto far = run_json("coverage " + shell_quote(path("plan.auv")) + sensor + " --max-range 15");
+  ASSERT_TRUE(far.is_object());
+  EXPECT_DOUBLE_EQ(far["result"]["coverage_fraction"].get<double>(), 0.0);
+  // The truth from a mesh file, the viewpoints from a trajectory.
+  const auto traj = run_json("coverage " + shell_quote(path("plan.auv")) + " " +
+                             shell_quote(path("wall.obj")) + " --topic /truth/pose" + sensor);
+  ASSERT_TRUE(traj.is_object());
+  EXPECT_EQ(traj["result"]["viewpoint_source"], "trajectory");
+  EXPECT_EQ(traj["result"]["viewpoints"], 11);
+  EXPECT_DOUBLE_EQ(traj["result"]["coverage_fraction"].get<double>(), 1.0);
+  const auto thinned = run_json("coverage " + shell_quote(path("plan.auv")) +
+                                " --topic /truth/pose --pose-interval 2.5" + sensor);
+  ASSERT_TRUE(thinned.is_object());
+  EXPECT_EQ(thinned["result"]["viewpoints"], 4);  // t = 0, 3, 6, 9 s
+}
+
+TEST_F(AuvEvalProducts, CoverageAlongThePlanLegsWithLegSpacing) {
+  const std::string args = "coverage " + shell_quote(path("plan.auv")) +
+                           " --topic /plan/strip --hfov-deg 10 --vfov-deg 60 --samples 2000";
+  const auto ends = run_json(args);
+  ASSERT_TRUE(ends.is_object());
+  EXPECT_EQ(ends["result"]["viewpoints"], 2);
+  EXPECT_DOUBLE_EQ(ends["result"]["coverage_fraction"].get<double>(), 0.0);
+  const auto swept = run_json(args + " --leg-spacing 0.5");
+  ASSERT_TRUE(swept.is_object());
+  EXPECT_EQ(swept["result"]["viewpoints"], 41);  // 40 steps of 0.5 m, both ends
+  EXPECT_DOUBLE_EQ(swept["result"]["coverage_fraction"].get<double>(), 1.0);
+}
+
+TEST(AuvEvalDensify, LegsAreSplitEvenlyTurningTheShorterWay) {
+  eval::Viewpoint a, b;
+  a.position_m = {0, 0, 5};
+  a.yaw_rad = 170 * kDeg;
+  b.position_m = {10, 0, 5};
+  b.yaw_rad = -170 * kDeg;  // 20 deg through south, not 340 deg back through north
+  const auto v = densify_legs({a, b}, 4.0);
+  ASSERT_EQ(v.size(), 4u);  // ceil(10 / 4) = 3 steps: 0, 3.33, 6.67, 10
+  EXPECT_NEAR(v[1].position_m.x(), 10.0 / 3, 1e-12);
+  EXPECT_NEAR(v[1].yaw_rad, (170 + 20.0 / 3) * kDeg, 1e-12);
+  EXPECT_NEAR(v[2].yaw_rad, (170 + 40.0 / 3 - 360) * kDeg, 1e-12);  // past south: wrapped to (-pi, pi]
+  EXPECT_DOUBLE_EQ(v[3].position_m.x(), 10.0);
+  EXPECT_EQ(densify_legs({a, b}, 0.0).size(), 2u);
+}
+
+TEST_F(AuvEvalProducts, CoverageMergesTheStructuresOfATopic) {
+  const auto j = run_json("coverage " + shell_quote(path("plan.auv")) +
+                          " --truth-topic /truth/structures --hfov-deg 60 --vfov-deg 40 --samples 4000");
+  ASSERT_TRUE(j.is_object());
+  EXPECT_NEAR(j["result"]["surface_area_m2"].get<double>(), 200.0, 1e-9);
+  EXPECT_NEAR(j["result"]["coverage_fraction"].get<double>(), 0.5, 4 * std::sqrt(0.25 / 4000));
+  EXPECT_NEAR(j["result"]["covered_area_m2"].get<double>(), 100.0, 100 * 4 * std::sqrt(0.25 / 4000) * 2);
+}
+
+TEST_F(AuvEvalProducts, CoverageOfAPlanLookingPastHalfTheWallIsHalf) {
+  const std::string sensor = " --hfov-deg 60 --vfov-deg 40 --samples 4000";
+  const auto j = run_json("coverage " + shell_quote(path("plan.auv")) + " --topic /plan/half" + sensor);
+  ASSERT_TRUE(j.is_object());
+  // 4 binomial standard deviations of 1/2 over 4000 samples.
+  EXPECT_NEAR(j["result"]["coverage_fraction"].get<double>(), 0.5, 4 * std::sqrt(0.25 / 4000));
+  EXPECT_NEAR(j["result"]["uncovered_area_m2"].get<double>(), 50.0, 100 * 4 * std::sqrt(0.25 / 4000));
+  // Mounted 30 deg to port, the sensor faces the wall again.
+  const auto turned = run_json("coverage " + shell_quote(path("plan.auv")) +
+                               " --topic /plan/half --sensor-yaw-deg -30" + sensor);
+  ASSERT_TRUE(turned.is_object());
+  EXPECT_DOUBLE_EQ(turned["result"]["coverage_fraction"].get<double>(), 1.0);
+  // Tilted down 30 deg, the beam (30 +- 20 deg below the horizontal) keeps only the wall's lowest part
+  // (more than 10 deg below the sensor); the sign is checked in lib/eval's tests.
+  const auto tilted =
+      run_json("coverage " + shell_quote(path("plan.auv")) + " --sensor-pitch-deg -30" + sensor);
+  ASSERT_TRUE(tilted.is_object());
+  EXPECT_LT(tilted["result"]["coverage_fraction"].get<double>(), 0.5);
+  EXPECT_GT(tilted["result"]["coverage_fraction"].get<double>(), 0.0);
+}
+
+TEST_F(AuvEvalProducts, BadInputsExitThreeNamingTheFile) {
+  const auto bad_mesh = run_command(shell_quote(auv_eval()) + " mesh " + shell_quote(path("bad.stl")) + " " +
+                                    shell_quote(path("plate.ply")));
+  EXPECT_EQ(bad_mesh.exit_code, 3);
+  EXPECT_NE(bad_mesh.err.find("bad.stl"), std::string::npos) << bad_mesh.err;
+  const auto no_grid = run_command(shell_quote(auv_eval()) + " grid " + shell_quote(path("plate.auv")));
+  EXPECT_EQ(no_grid.exit_code, 3);
+  EXPECT_NE(no_grid.err.find("plate.auv"), std::string::npos) << no_grid.err;
+  EXPECT_NE(no_grid.err.find("/map/depth"), std::string::npos) << no_grid.err;
+  const auto no_mesh = run_command(shell_quote(auv_eval()) + " mesh " + shell_quote(path("grid.auv")));
+  EXPECT_EQ(no_mesh.exit_code, 3);
+  EXPECT_NE(no_mesh.err.find("grid.auv"), std::string::npos) << no_mesh.err;
+  const auto no_plan = run_command(shell_quote(auv_eval()) + " coverage " + shell_quote(path("plan.auv")) +
+                                   " --topic /truth/mesh");
+  EXPECT_EQ(no_plan.exit_code, 3);
+  EXPECT_NE(no_plan.err.find("CoveragePlan"), std::string::npos) << no_plan.err;
+  EXPECT_EQ(run_command(shell_quote(auv_eval()) + " coverage " + shell_quote(path("absent.auv"))).exit_code,
+            3);
+  // Bad option values: exit 2.
+  const std::string plan = shell_quote(path("plan.auv"));
+  EXPECT_EQ(run_command(shell_quote(auv_eval()) + " coverage " + plan + " --max-incidence-deg 120").exit_code,
+            2);
+  EXPECT_EQ(run_command(shell_quote(auv_eval()) + " coverage " + plan + " --min-range 40").exit_code, 2);
+  EXPECT_EQ(run_command(shell_quote(auv_eval()) + " mesh " + plan + " --samples 0").exit_code, 2);
+}
+
+TEST(AuvEvalDocs, EveryCommandAndOptionIsDocumented) {
+  std::ifstream in(testing::source_dir() / "docs/tools/auv-eval.md");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  const std::string doc = ss.str();
+  ASSERT_FALSE(doc.empty());
+  for (const char* cmd : {"trajectory", "detections", "tracking", "grid", "mesh", "coverage"}) {
+    EXPECT_NE(doc.find(std::string("## ") + cmd), std::string::npos) << cmd;
+    const auto r = run_command(shell_quote(auv_eval()) + " " + cmd + " --help-json");
+    ASSERT_EQ(r.exit_code, 0) << cmd;
+    for (const auto& o : nlohmann::json::parse(r.out)["options"]) {
+      const std::string flag = o["flag"];
+      EXPECT_NE(doc.find("`" + flag), std::string::npos)
+          << "auv-eval " << cmd << " " << flag << " is not in the docs";
+    }
+  }
 }
 
 }  // namespace
