@@ -9,6 +9,9 @@ auvkit_add_module(decode KIND LIGHT
     nmea.cpp
     registry.cpp
     text.cpp
+    xtf.cpp
+    xtf_format.cpp
+    xtf_writer.cpp
   DEPS auvkit::msg auvkit::proto auvkit::core nlohmann_json::nlohmann_json)
 
 if(AUVKIT_BUILD_TESTS)
@@ -25,6 +28,7 @@ if(AUVKIT_BUILD_TESTS)
       tests/registry_test.cpp
       tests/test_util.cpp
       tests/text_test.cpp
+      tests/xtf_test.cpp
     DEPS auvkit::decode auvkit::log)
   # The CLI test runs the built tool.
   add_dependencies(decode_tests sonar-decode)

@@ -8,6 +8,7 @@ namespace auvkit::decode {
 DecoderInfo hydroblock_decoder();  // nav.hydroblock (hydroblock.cpp)
 DecoderInfo dvl_a50_decoder();     // nav.dvl-a50 (dvl_a50.cpp)
 DecoderInfo nmea_decoder();        // nav.nmea (nmea.cpp)
+DecoderInfo xtf_decoder();         // xtf (xtf.cpp)
 DecoderInfo csv_decoder();         // nav.csv (csv.cpp)
 
 }  // namespace auvkit::decode

@@ -10,7 +10,8 @@ const Registry& registry() {
     reg.add(hydroblock_decoder());
     reg.add(dvl_a50_decoder());
     reg.add(nmea_decoder());
-    // Later: xtf, gsf, kongsberg.all, oculus (issue 4).
+    reg.add(xtf_decoder());
+    // Later: gsf, kongsberg.all, oculus (issue 4).
     reg.add(csv_decoder());  // generic: last, so any specific format wins a tie
     return reg;
   }();

@@ -161,7 +161,7 @@ TEST_F(SonarDecodeCli, UnrecognisedInputExitsThreeNamingTheFileAndTheFormatsTrie
                        shell_quote(out.string()));
   EXPECT_EQ(r.exit_code, 3) << r.err;
   EXPECT_NE(r.err.find("junk.bin"), std::string::npos) << r.err;
-  EXPECT_NE(r.err.find("nav.hydroblock, nav.dvl-a50, nav.nmea, nav.csv"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("nav.hydroblock, nav.dvl-a50, nav.nmea, xtf, nav.csv"), std::string::npos) << r.err;
   EXPECT_FALSE(std::filesystem::exists(out));
   auto empty = run_command("printf '' | " + tool() + " > /dev/null");
   EXPECT_EQ(empty.exit_code, 3) << empty.err;
@@ -186,7 +186,7 @@ TEST_F(SonarDecodeCli, ForcedFormatDecodesWhatTheProbeWouldNotPick) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(read_back(out).topics.at("/nav/fix"), 300u);
   auto bad =
-      run_command(tool() + " --format xtf " + shell_quote(gnss()) + " -o " + shell_quote(out.string()));
+      run_command(tool() + " --format no.such " + shell_quote(gnss()) + " -o " + shell_quote(out.string()));
   EXPECT_EQ(bad.exit_code, 2);
   EXPECT_NE(bad.err.find("must be one of: nav.hydroblock"), std::string::npos) << bad.err;
 }
@@ -195,7 +195,7 @@ TEST_F(SonarDecodeCli, ListHelpAndBadOptions) {
   auto list = run_command(tool() + " --list --json");
   ASSERT_EQ(list.exit_code, 0) << list.err;
   const auto j = nlohmann::json::parse(list.out);
-  ASSERT_EQ(j.size(), 4u);
+  ASSERT_EQ(j.size(), 5u);
   EXPECT_EQ(j[0]["id"], "nav.hydroblock");
   auto text = run_command(tool() + " --list");
   EXPECT_NE(text.out.find("nav.csv"), std::string::npos);

@@ -22,7 +22,8 @@ DecoderInfo minimal_info(const std::string& id) {
 
 TEST(Registry, ListsTheNavigationDecodersWithDescriptionsDocsAndOptions) {
   const auto& reg = registry();
-  EXPECT_EQ(reg.ids(), (std::vector<std::string>{"nav.hydroblock", "nav.dvl-a50", "nav.nmea", "nav.csv"}));
+  EXPECT_EQ(reg.ids(),
+            (std::vector<std::string>{"nav.hydroblock", "nav.dvl-a50", "nav.nmea", "xtf", "nav.csv"}));
   for (const auto& d : reg.decoders()) {
     EXPECT_FALSE(d.description.empty()) << d.id;
     EXPECT_NE(d.docs.find("docs/"), std::string::npos) << d.id;
@@ -33,7 +34,7 @@ TEST(Registry, ListsTheNavigationDecodersWithDescriptionsDocsAndOptions) {
   EXPECT_NE(reg.options().find_key("nav.csv.time_column"), nullptr);
   EXPECT_NE(reg.options().find_key("nav.dvl-a50.start_time"), nullptr);
   const auto j = reg.to_json();
-  ASSERT_EQ(j.size(), 4u);
+  ASSERT_EQ(j.size(), 5u);
   EXPECT_EQ(j[2]["id"], "nav.nmea");
   EXPECT_TRUE(j[2]["options"].is_array());
   EXPECT_NE(reg.list_text().find("nav.dvl-a50"), std::string::npos);
@@ -97,8 +98,10 @@ TEST(Registry, NoNavigationDecoderClaimsTheBinarySonarFiles) {
     for (const auto& e : std::filesystem::directory_iterator(dir / sub)) {
       auto head = test::file_bytes(e.path());
       head.resize(std::min(head.size(), kProbeBytes));
-      EXPECT_TRUE(registry().probe(head).empty())
-          << e.path() << " claimed by " << registry().probe(head)[0].decoder->id;
+      for (const auto& m : registry().probe(head)) {
+        // The sonar decoders may claim their own files; no navigation decoder may.
+        EXPECT_NE(m.decoder->id.rfind("nav.", 0), 0u) << e.path() << " claimed by " << m.decoder->id;
+      }
       ++files;
     }
   }
