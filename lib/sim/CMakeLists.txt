@@ -27,6 +27,13 @@ auvkit_add_module(sim_sensors KIND LIGHT
     sensors.cpp
   DEPS auvkit::sim_nav auvkit::sim_sonar)
 
+# The mission loop: scenario file in, .auv with every sensor and /truth/* out (HEAVY: it builds the Embree
+# caster).
+auvkit_add_module(sim_run KIND HEAVY
+  SOURCES
+    simulator.cpp
+  DEPS auvkit::sim_sensors auvkit::sim_vehicle auvkit::sim_worldgen auvkit::sim_embree auvkit::msg auvkit::log)
+
 if(AUVKIT_BUILD_TESTS)
   auvkit_add_test(sim_tests
     SOURCES

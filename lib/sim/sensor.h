@@ -21,22 +21,10 @@
 #include "sim/config.h"
 #include "sim/random.h"
 #include "sim/raycast.h"
+#include "sim/vehicle_truth.h"
 #include "sim/world.h"
 
 namespace auvkit::sim {
-
-// The true state of the vehicle at one instant.
-struct VehicleTruth {
-  double t_s = 0.0;        // since mission start
-  uint64_t stamp_ns = 0;   // Unix ns: mission start + t_s
-  geo::Pose3 T_world_body;  // body origin and attitude in world NED
-  Eigen::Vector3d velocity_body_mps = Eigen::Vector3d::Zero();  // over ground, body axes
-  Eigen::Vector3d angular_velocity_body_radps = Eigen::Vector3d::Zero();
-  Eigen::Vector3d acceleration_world_mps2 = Eigen::Vector3d::Zero();  // over ground, world NED
-  Eigen::Vector3d current_world_mps = Eigen::Vector3d::Zero();        // water velocity at the vehicle
-
-  Eigen::Vector3d velocity_world_mps() const { return T_world_body.rotate(velocity_body_mps); }
-};
 
 struct SensorContext {
   const VehicleTruth& truth;

@@ -19,3 +19,17 @@ if(AUVKIT_BUILD_TESTS)
   # The CLI tests run the built tools.
   add_dependencies(tools_tests auv-eval auvlog sonar-decode)
 endif()
+
+# auv-sim links the Embree ray caster: a heavy module of its own, so that the light tools stay light.
+auvkit_add_module(tools_sim KIND HEAVY
+  SOURCES
+    auv_sim.cpp
+  DEPS auvkit::tools auvkit::sim_run)
+
+if(AUVKIT_BUILD_TESTS)
+  auvkit_add_test(tools_sim_tests
+    SOURCES
+      tests/auv_sim_test.cpp
+    DEPS auvkit::msg auvkit::log auvkit::proto Eigen3::Eigen nlohmann_json::nlohmann_json)
+  add_dependencies(tools_sim_tests auv-sim)
+endif()
