@@ -32,7 +32,7 @@ auvkit_add_module(sim_sensors KIND LIGHT
 auvkit_add_module(sim_run KIND HEAVY
   SOURCES
     simulator.cpp
-  DEPS auvkit::sim_sensors auvkit::sim_vehicle auvkit::sim_worldgen auvkit::sim_embree auvkit::msg auvkit::log)
+  DEPS auvkit::sim_sensors auvkit::sim_vehicle auvkit::sim_worldgen auvkit::sim_embree auvkit::decode auvkit::msg auvkit::log)
 
 if(AUVKIT_BUILD_TESTS)
   auvkit_add_test(sim_tests

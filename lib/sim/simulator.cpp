@@ -11,6 +11,8 @@
 #include "auvkit/plan.pb.h"
 #include "auvkit/truth.pb.h"
 #include "core/error.h"
+#include "decode/xtf_writer.h"
+#include "geo/geodetic.h"
 #include "core/time.h"
 #include "foxglove/Grid.pb.h"
 #include "geo/rotation.h"
@@ -193,6 +195,49 @@ class CountingSink final : public msg::MessageSink {
   SimulationStats& stats_;
 };
 
+// Copies one side-scan's pings into an XTF file on their way to the .auv, with the sonar's true
+// navigation (the XTF decoder's round trip against truth).
+class XtfTap final : public msg::MessageSink {
+ public:
+  XtfTap(msg::MessageSink& next, core::ByteSink& xtf, const Sensor& sonar, const World& world)
+      : next_(next),
+        xtf_sink_(xtf),
+        topic_("/sonar/sss/" + sonar.name()),
+        sonar_(sonar),
+        frame_(geo::GeodeticPoint{world.origin_latitude_deg, world.origin_longitude_deg, 0.0}) {}
+  void set_truth(const VehicleTruth* truth) { truth_ = truth; }
+  uint64_t pings() const { return writer_ ? writer_->pings_written() : 0; }
+
+  void write(std::string_view topic, uint64_t t, const google::protobuf::Message& m) override {
+    next_.write(topic, t, m);
+    if (topic != topic_ || m.GetDescriptor() != SidescanPing::descriptor() || truth_ == nullptr) return;
+    const auto& ping = static_cast<const SidescanPing&>(m);
+    if (!writer_) writer_ = std::make_unique<decode::XtfWriter>(xtf_sink_, decode::xtf_setup_for(ping, "auv-sim"));
+    const geo::Pose3 T_world_sonar = sonar_.sensor_pose(*truth_);
+    const geo::GeodeticPoint where = frame_.to_geodetic(T_world_sonar.p_m);
+    const auto rpy = geo::roll_pitch_yaw(truth_->T_world_body.q);
+    decode::XtfNavigation nav;
+    nav.latitude_deg = where.lat_deg;
+    nav.longitude_deg = where.lon_deg;
+    nav.depth_m = T_world_sonar.p_m.z();
+    if (ping.has_altitude_m()) nav.altitude_m = ping.altitude_m();
+    nav.roll_rad = rpy.roll_rad;
+    nav.pitch_rad = rpy.pitch_rad;
+    nav.heading_rad = rpy.yaw_rad;
+    nav.speed_mps = truth_->velocity_world_mps().head<2>().norm();
+    writer_->write_ping(ping, nav);
+  }
+
+ private:
+  msg::MessageSink& next_;
+  core::ByteSink& xtf_sink_;
+  std::string topic_;
+  const Sensor& sonar_;
+  geo::LocalFrame frame_;
+  const VehicleTruth* truth_ = nullptr;
+  std::unique_ptr<decode::XtfWriter> writer_;
+};
+
 }  // namespace
 
 Simulator::Simulator(const nlohmann::json& scenario, const std::string& file, const ScenarioOverrides& overrides)
@@ -264,10 +309,27 @@ Simulator::Simulator(const nlohmann::json& scenario, const std::string& file, co
 
 Simulator::~Simulator() = default;
 
-SimulationStats Simulator::run(log::McapWriter& mcap, const std::function<void(double, double)>& progress) {
+SimulationStats Simulator::run(log::McapWriter& mcap, const RunOptions& options) {
   SimulationStats stats;
   msg::ProtoWriter writer(mcap);
-  CountingSink out(writer, stats);
+  CountingSink counting(writer, stats);
+  std::unique_ptr<XtfTap> xtf;
+  if (options.xtf) {
+    const Sensor* sonar = nullptr;
+    std::string sidescans;
+    for (const auto& s : sensors_) {
+      if (s->topics().empty() || s->topics().front().rfind("/sonar/sss/", 0) != 0) continue;
+      sidescans += (sidescans.empty() ? "" : ", ") + s->name();
+      if (!sonar && (options.xtf_sensor.empty() || options.xtf_sensor == s->name())) sonar = s.get();
+    }
+    if (!sonar) {
+      throw core::UsageError("--xtf: the scenario has no side-scan" +
+                             (options.xtf_sensor.empty() ? std::string() : " named \"" + options.xtf_sensor + "\"") +
+                             " (side-scans: " + (sidescans.empty() ? "none" : sidescans) + ")");
+    }
+    xtf = std::make_unique<XtfTap>(counting, *options.xtf, *sonar, *world_);
+  }
+  msg::MessageSink& out = xtf ? static_cast<msg::MessageSink&>(*xtf) : counting;
 
   msg::MissionMetadata mission;
   mission.origin_lat_deg = world_->origin_latitude_deg;
@@ -311,6 +373,7 @@ SimulationStats Simulator::run(log::McapWriter& mcap, const std::function<void(d
     const double t = vehicle_->time_s();
     const uint64_t stamp = start_ns_ + static_cast<uint64_t>(std::llround(t * 1e9));
     const VehicleTruth truth = vehicle_->truth(start_ns_);
+    if (xtf) xtf->set_truth(&truth);
     bool any = false;
     for (std::size_t i = 0; i < sensors_.size(); ++i) {
       if (t + 0.5 * dt < next_sample[i]) continue;
@@ -339,7 +402,11 @@ SimulationStats Simulator::run(log::McapWriter& mcap, const std::function<void(d
     if (!duration_given_ && vehicle_->mission_complete()) break;
     vehicle_->step();
     ++stats.steps;
-    if (progress && stats.steps % 2000 == 0) progress(vehicle_->time_s(), duration_s_);
+    if (options.progress && stats.steps % 2000 == 0) options.progress(vehicle_->time_s(), duration_s_);
+  }
+  if (xtf) {
+    xtf->set_truth(nullptr);
+    stats.xtf_pings = xtf->pings();
   }
   stats.simulated_s = vehicle_->time_s();
   stats.mission_complete = vehicle_->mission_complete();

@@ -22,6 +22,7 @@
 #include <string>
 #include <vector>
 
+#include "core/io.h"
 #include "log/writer.h"
 #include "sim/sensor.h"
 #include "sim/world.h"
@@ -37,12 +38,24 @@ struct ScenarioOverrides {
   std::optional<uint64_t> start_time_ns;
 };
 
+// Optional outputs beside the .auv.
+struct RunOptions {
+  // When set, the side-scan pings of `xtf_sensor` (default: the scenario's first side-scan) also go to
+  // this sink as a native Triton XTF file, with the sonar's true position and attitude in each ping
+  // header (for the XTF decoder's round trip against truth). The caller commits the sink.
+  core::ByteSink* xtf = nullptr;
+  std::string xtf_sensor;
+  // Called now and then with (simulated s, total s).
+  std::function<void(double, double)> progress;
+};
+
 struct SimulationStats {
   double simulated_s = 0.0;
   uint64_t steps = 0;
   uint64_t messages = 0;
   std::map<std::string, uint64_t, std::less<>> messages_by_topic;
   bool mission_complete = false;
+  uint64_t xtf_pings = 0;
   double rms_cross_track_m = 0.0;  // of the plan's tracking, after acquisition of each leg
   double max_cross_track_m = 0.0;
 };
@@ -63,9 +76,9 @@ class Simulator {
   const World& world() const { return *world_; }
   const std::vector<std::unique_ptr<Sensor>>& sensors() const { return sensors_; }
 
-  // Runs the mission and writes everything to `mcap` (metadata records first). `progress(t_s, total_s)` is
-  // called now and then.
-  SimulationStats run(log::McapWriter& mcap, const std::function<void(double, double)>& progress = {});
+  // Runs the mission and writes everything to `mcap` (metadata records first). Throws core::UsageError
+  // when options.xtf is set and the scenario has no such side-scan.
+  SimulationStats run(log::McapWriter& mcap, const RunOptions& options = {});
 
  private:
   std::string file_;

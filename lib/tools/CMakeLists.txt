@@ -31,5 +31,5 @@ if(AUVKIT_BUILD_TESTS)
     SOURCES
       tests/auv_sim_test.cpp
     DEPS auvkit::msg auvkit::log auvkit::proto Eigen3::Eigen nlohmann_json::nlohmann_json)
-  add_dependencies(tools_sim_tests auv-sim)
+  add_dependencies(tools_sim_tests auv-sim sonar-decode)
 endif()

@@ -33,6 +33,7 @@ core::ToolSpec make_spec() {
   s.examples = {
       "auv-sim data-samples/scenarios/lawnmower_sidescan.json -o survey.auv",
       "auv-sim data-samples/scenarios/fls_transit.json --seed 7 --duration 120 -o transit.auv",
+      "auv-sim data-samples/scenarios/lawnmower_sidescan.json --duration 300 --xtf sss.xtf -o survey.auv",
       "auv-sim --list-sensors",
       "auv-sim scenario.json --json -o out.auv | jq .messages",
   };
@@ -47,6 +48,10 @@ core::ToolSpec make_spec() {
          .unit = "S", .min = 0});
   t.add({.key = "start_time", .flag = "start-time",
          .help = "mission start, ISO 8601 UTC or ns since the epoch (replaces \"start_time\")", .unit = "TIME"});
+  t.add({.key = "xtf", .flag = "xtf",
+         .help = "also write the side-scan's pings as a native Triton XTF file, with true navigation", .unit = "FILE"});
+  t.add({.key = "xtf_sensor", .flag = "xtf-sensor",
+         .help = "the side-scan sensor --xtf writes (default: the scenario's first)", .unit = "NAME"});
   t.flag("list_sensors", "list-sensors", 0, "print the sensor types a scenario can use (with --json: as JSON) and exit");
   add_writer_options(t);
   return s;
@@ -103,9 +108,18 @@ ExitCode run_auv_sim(core::Invocation& inv) {
   }
   output.add_input(scenario_input.digest());
   auto progress = core::Progress::for_terminal("simulating", inv.quiet);
-  const sim::SimulationStats stats = simulator->run(output.writer(), [&](double t_s, double total_s) {
+  sim::RunOptions run;
+  run.progress = [&](double t_s, double total_s) {
     progress.update(static_cast<uint64_t>(t_s), static_cast<uint64_t>(total_s));
-  });
+  };
+  std::unique_ptr<core::ByteSink> xtf;
+  if (const std::string path = inv.options.get_string("xtf"); !path.empty()) {
+    if (path == inv.output) throw core::UsageError("--xtf " + path + " is also the -o output");
+    xtf = core::open_file_sink(path);
+    run.xtf = xtf.get();
+    run.xtf_sensor = inv.options.get_string("xtf_sensor");
+  }
+  const sim::SimulationStats stats = simulator->run(output.writer(), run);
   progress.finish();
 
   // Only simulated figures go into the file's provenance: the output must not depend on the wall clock.
@@ -118,7 +132,9 @@ ExitCode run_auv_sim(core::Invocation& inv) {
   summary.set("mission_complete", stats.mission_complete);
   summary.set("rms_cross_track_m", stats.rms_cross_track_m);
   summary.set("max_cross_track_m", stats.max_cross_track_m);
+  if (xtf) summary.set("xtf_pings", stats.xtf_pings);
   output.finish(summary);
+  if (xtf) xtf->commit();
 
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
   core::RunSummary shown = summary;

@@ -287,3 +287,48 @@ TEST(AuvSim, ListsTheSensorTypesAndDocumentsEveryOptionAndType) {
 
 }  // namespace
 }  // namespace auvkit
+
+namespace auvkit {
+namespace {
+
+TEST(AuvSim, SidescanAsNativeXtfRoundTripsThroughTheDecoder) {
+  testing::TempDir dir;
+  const auto auv = dir / "survey.auv";
+  const auto xtf = dir / "sss.xtf";
+  const auto decoded = dir / "decoded.auv";
+  auto r = run_command(sim() + " " + shell_quote(scenario("lawnmower_sidescan")) + " --duration 10 -q --xtf " +
+                       shell_quote(xtf.string()) + " -o " + shell_quote(auv.string()));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = run_command(shell_quote(testing::tool_path("sonar-decode")) + " " + shell_quote(xtf.string()) +
+                  " --set xtf.sensor=sss -q -o " + shell_quote(decoded.string()));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+
+  const auto original = read_topic<SidescanPing>(auv, "/sonar/sss/sss");
+  const auto round_trip = read_topic<SidescanPing>(decoded, "/sonar/sss/sss");
+  ASSERT_EQ(original.size(), 101u);
+  ASSERT_EQ(round_trip.size(), original.size());
+  for (std::size_t i = 0; i < original.size(); i += 25) {
+    ASSERT_EQ(round_trip[i].channels_size(), 2);
+    for (int c = 0; c < 2; ++c) {
+      EXPECT_EQ(round_trip[i].channels(c).side(), original[i].channels(c).side());
+      EXPECT_EQ(round_trip[i].channels(c).samples().data(), original[i].channels(c).samples().data());
+      EXPECT_NEAR(round_trip[i].channels(c).slant_range_m(), original[i].channels(c).slant_range_m(), 1e-3);
+    }
+    // XTF keeps time to the hundredth of a second.
+    EXPECT_LE(std::llabs(static_cast<long long>(round_trip[i].stamp_ns() - original[i].stamp_ns())), 5000000LL);
+  }
+  // The ping headers carry the sonar's true depth: 0.25 m below the body origin, which holds 8 m altitude.
+  const auto depths = read_topic<Depth>(decoded, "/nav/depth");
+  ASSERT_EQ(depths.size(), original.size());
+  for (std::size_t i = 0; i < depths.size(); i += 25) {
+    const auto truth = read_topic<NavState>(auv, "/truth/pose");
+    auto it = std::find_if(truth.begin(), truth.end(),
+                           [&](const NavState& s) { return s.stamp_ns() == original[i].stamp_ns(); });
+    ASSERT_NE(it, truth.end());
+    const double z = (quat(it->orientation()) * Eigen::Vector3d(0.6, 0, 0.25) + vec(it->position_m())).z();
+    EXPECT_NEAR(depths[i].depth_m(), z, 0.01);
+  }
+}
+
+}  // namespace
+}  // namespace auvkit
