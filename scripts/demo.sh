@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # The main job on the bundled sample data: decode a real survey logger's navigation and single-beam depth
-# logs (data-samples/nav, CIDCO Hydroblock) into one .auv, check it, and show what it holds.
+# logs (data-samples/nav, CIDCO Hydroblock) into one .auv, check it, and show what it holds; then simulate
+# two minutes of a side-scan survey with ground truth (data-samples/scenarios), decode its native XTF copy,
+# and measure the survey plan's coverage of a ship's stern against the true structure.
 #   scripts/demo.sh [BUILD_DIR]      (make demo runs it after building)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -32,5 +34,20 @@ step "the depths as CSV, decoded with the schema inside the file" \
 step "the mission origin, and who wrote the file with what (metadata records)" \
      "auvlog info --metadata $out/survey.auv | sed -n '/^metadata/,\$p'"
 "$bin/auvlog" info --metadata "$out/survey.auv" | sed -n '/^metadata/,$p'
+
+step "simulate 2 minutes of a side-scan survey over objects, with ground truth and a native XTF copy" \
+     "auv-sim data-samples/scenarios/lawnmower_sidescan.json --duration 120 --xtf $out/sim_sss.xtf -o $out/sim.auv"
+"$bin/auv-sim" data-samples/scenarios/lawnmower_sidescan.json --duration 120 --xtf "$out/sim_sss.xtf" -o "$out/sim.auv"
+"$bin/auvlog" info "$out/sim.auv" | sed -n '/^channels/,/^metadata/p'
+
+step "the XTF back through the decoder (format found from the content)" \
+     "sonar-decode $out/sim_sss.xtf --set xtf.sensor=sss -o $out/sim_sss.auv"
+"$bin/sonar-decode" "$out/sim_sss.xtf" --set xtf.sensor=sss -o "$out/sim_sss.auv"
+
+step "how much of a ship's stern an identification box sees (independent ray-cast check against /truth/mesh)" \
+     "auv-sim data-samples/scenarios/stern_box.json --duration 1 -o $out/stern.auv && auv-eval coverage $out/stern.auv --topic /plan/mission ..."
+"$bin/auv-sim" data-samples/scenarios/stern_box.json --duration 1 -q -o "$out/stern.auv"
+"$bin/auv-eval" coverage "$out/stern.auv" --topic /plan/mission --leg-spacing 2 --max-range 60 --hfov-deg 90 \
+  --vfov-deg 15 --sensor-yaw-deg 90 --sensor-pitch-deg -5 --samples 5000
 
 printf '\nDemo output in %s/.\n' "$out"
