@@ -1,6 +1,7 @@
 // The seabed height field and its backscatter (equations in worldgen.h, keys in docs/sim/world.md).
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <numbers>
 
 #include "geo/rotation.h"
@@ -150,6 +151,14 @@ Seabed build_seabed(Config& c, uint64_t seed, const std::filesystem::path& scena
   std::vector<double> ripple_phase(depth.size(), std::nan(""));
   for (auto& rc : one_or_many(c, "ripples")) {
     const double lambda = rc.number("wavelength_m", {.min = 0.0, .min_exclusive = true});
+    // Sampled at the nodes, a ripple shorter than four cells aliases into a false, longer pattern (below
+    // two it is not even resolved): refuse it rather than simulate a seabed nobody asked for.
+    if (lambda < 4.0 * s.cell_m) {
+      char what[160];
+      std::snprintf(what, sizeof what, "ripples of %g m need cell_m <= %g (four nodes per wavelength); the grid has %g m",
+                    lambda, lambda / 4.0, s.cell_m);
+      rc.fail("wavelength_m", what);
+    }
     const double h = rc.number("height_m", {.min = 0.0});
     const double crest = geo::deg_to_rad(rc.number("crest_direction_deg", 0.0));
     const double phase = geo::deg_to_rad(rc.number("phase_deg", 0.0));

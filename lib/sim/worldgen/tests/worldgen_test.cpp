@@ -136,6 +136,15 @@ TEST(Seabed, UnknownKeyAndBadValueNameTheJsonPath) {
   } catch (const core::InputError& e) {
     EXPECT_NE(std::string(e.what()).find("world.seabed.ridges[0].width_m"), std::string::npos) << e.what();
   }
+  // 1.2 m ripples on a 1 m grid would alias into a coarse false pattern.
+  try {
+    seabed_from(R"({"cell_m": 1, "ripples": {"wavelength_m": 1.2, "height_m": 0.1}})");
+    FAIL() << "no error";
+  } catch (const core::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("world.seabed.ripples.wavelength_m"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("cell_m <= 0.3"), std::string::npos) << e.what();
+  }
+  EXPECT_NO_THROW(seabed_from(R"({"cell_m": 0.3, "ripples": {"wavelength_m": 1.2, "height_m": 0.1}})"));
 }
 
 // Largest gap between a vertex of o and the seabed below it, and the smallest (negative: below the seabed).
