@@ -18,7 +18,12 @@ target_link_libraries(make_log PRIVATE auvkit_bench_data)
 add_executable(read_log read_log.cpp)
 target_link_libraries(read_log PRIVATE auvkit_bench_data)
 
-foreach(target log_bench make_log read_log)
+# auv-sim's ray casting: the Embree caster beside auvkit's own BVH (eval::MeshTree) over the seabed of
+# bench/scenarios/lawnmower_1h.json; scripts/bench_sim.sh runs it with the 1-hour simulation.
+add_executable(sim_bench sim_bench.cpp)
+target_link_libraries(sim_bench PRIVATE auvkit::sim_embree auvkit::sim_worldgen auvkit::eval benchmark::benchmark)
+
+foreach(target log_bench make_log read_log sim_bench)
   target_compile_options(${target} PRIVATE -Wall -Wextra)
   set_target_properties(${target} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
 endforeach()
