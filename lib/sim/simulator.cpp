@@ -1,6 +1,7 @@
 #include "sim/simulator.h"
 
 #include <algorithm>
+#include <bit>
 #include <cstring>
 #include <cmath>
 #include <fstream>
@@ -92,6 +93,8 @@ TruthObjects truth_objects(const World& world, double t_s, uint64_t stamp_ns) {
   return out;
 }
 
+static_assert(std::endian::native == std::endian::little, "foxglove.Grid data is little-endian; add byte swapping");
+
 // The seabed as a foxglove.Grid whose cell centres are the seabed's nodes (depth_m and backscatter as
 // float32 fields), as auv-eval grid reads it.
 foxglove::Grid seabed_grid(const Seabed& s, uint64_t stamp_ns) {
@@ -118,7 +121,7 @@ foxglove::Grid seabed_grid(const Seabed& s, uint64_t stamp_ns) {
   for (std::size_t i = 0; i < s.rows * s.columns; ++i) {
     const float d = s.depth_m[i];
     const float b = i < s.backscatter.size() ? s.backscatter[i] : 0.0f;
-    std::memcpy(&data[8 * i], &d, 4);  // little-endian hosts only (checked in CMake)
+    std::memcpy(&data[8 * i], &d, 4);  // Grid data is little-endian, as this host (static_assert above)
     std::memcpy(&data[8 * i + 4], &b, 4);
   }
   g.set_data(std::move(data));
