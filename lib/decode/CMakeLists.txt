@@ -6,7 +6,9 @@ auvkit_add_module(decode KIND LIGHT
     decoder.cpp
     dvl_a50.cpp
     hydroblock.cpp
+    kongsberg_all.cpp
     nmea.cpp
+    oculus.cpp
     registry.cpp
     text.cpp
     xtf.cpp
@@ -24,7 +26,9 @@ if(AUVKIT_BUILD_TESTS)
       tests/dvl_a50_test.cpp
       tests/fuzz_corpus_test.cpp
       tests/hydroblock_test.cpp
+      tests/kongsberg_all_test.cpp
       tests/nmea_test.cpp
+      tests/oculus_test.cpp
       tests/registry_test.cpp
       tests/test_util.cpp
       tests/text_test.cpp

@@ -11,7 +11,9 @@ const Registry& registry() {
     reg.add(dvl_a50_decoder());
     reg.add(nmea_decoder());
     reg.add(xtf_decoder());
-    // Later: gsf, kongsberg.all, oculus (issue 4).
+    reg.add(oculus_decoder());
+    // Later: gsf, LCM, images (issue 4).
+    reg.add(kongsberg_all_decoder());
     reg.add(csv_decoder());  // generic: last, so any specific format wins a tie
     return reg;
   }();

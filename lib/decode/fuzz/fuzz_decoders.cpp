@@ -8,6 +8,7 @@
 //  - every message written is counted in stats().messages, and lies within stats()'s time span;
 //  - every reported issue's offset lies within the input;
 //  - records + skipped never exceed the number of lines.
+#include <algorithm>
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
@@ -64,7 +65,9 @@ void run(const auvkit::decode::DecoderInfo& info, std::span<const std::byte> inp
   }
   uint64_t lines = 1;
   for (std::byte b : input) lines += (b == std::byte{'\n'});
-  if (st.records + st.skipped > lines) violated(info.id, "more records than lines");
+  // Binary formats (kongsberg.all) have records of 20 bytes and more, whatever the line count.
+  if (st.records + st.skipped > std::max<uint64_t>(lines, input.size() / 20))
+    violated(info.id, "more records than lines");
 }
 
 }  // namespace

@@ -9,6 +9,7 @@
 
 #include "auvkit/nav.pb.h"
 #include "core/io.h"
+#include "decode/decoder.h"
 #include "log/mcap.h"
 #include "msg/metadata.h"
 #include "msg/proto_io.h"
@@ -161,7 +162,8 @@ TEST_F(SonarDecodeCli, UnrecognisedInputExitsThreeNamingTheFileAndTheFormatsTrie
                        shell_quote(out.string()));
   EXPECT_EQ(r.exit_code, 3) << r.err;
   EXPECT_NE(r.err.find("junk.bin"), std::string::npos) << r.err;
-  EXPECT_NE(r.err.find("nav.hydroblock, nav.dvl-a50, nav.nmea, xtf, nav.csv"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("nav.hydroblock, nav.dvl-a50, nav.nmea, xtf, "), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("kongsberg.all, nav.csv"), std::string::npos) << r.err;
   EXPECT_FALSE(std::filesystem::exists(out));
   auto empty = run_command("printf '' | " + tool() + " > /dev/null");
   EXPECT_EQ(empty.exit_code, 3) << empty.err;
@@ -195,7 +197,7 @@ TEST_F(SonarDecodeCli, ListHelpAndBadOptions) {
   auto list = run_command(tool() + " --list --json");
   ASSERT_EQ(list.exit_code, 0) << list.err;
   const auto j = nlohmann::json::parse(list.out);
-  ASSERT_EQ(j.size(), 5u);
+  ASSERT_EQ(j.size(), decode::registry().decoders().size());  // every registered decoder
   EXPECT_EQ(j[0]["id"], "nav.hydroblock");
   auto text = run_command(tool() + " --list");
   EXPECT_NE(text.out.find("nav.csv"), std::string::npos);

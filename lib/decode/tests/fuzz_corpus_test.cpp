@@ -67,6 +67,8 @@ std::vector<std::vector<std::byte>> corpus() {
   add(testing::source_dir() / "data-samples/nav/2022.05.30_201358_sonar.txt");
   add(testing::shared_data("real/nav/dvl-a50_out20210528_straight+turn360.jsonl"));
   add(testing::shared_data("real/xtf/scotsman-iver2.xtf"));  // the header and the first 7 pings
+  add(testing::shared_data("real/oculus/one_ping_8bit.raw"));  // its first 32 KiB: a cut message
+  add(testing::shared_data("real/kongsberg/nbp1403-filtered-em120.all"));
   std::string nmea;
   for (int i = 0; i < 40; ++i) {
     const std::string t = "1200" + std::string(i < 10 ? "0" : "") + std::to_string(i) + ".00";

@@ -2,6 +2,8 @@
 // and no decoder for the files of other formats.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <filesystem>
 
 #include "decode/decoders.h"
@@ -22,8 +24,13 @@ DecoderInfo minimal_info(const std::string& id) {
 
 TEST(Registry, ListsTheNavigationDecodersWithDescriptionsDocsAndOptions) {
   const auto& reg = registry();
-  EXPECT_EQ(reg.ids(),
-            (std::vector<std::string>{"nav.hydroblock", "nav.dvl-a50", "nav.nmea", "xtf", "nav.csv"}));
+  // The first four and the generic nav.csv last; the sonar decoders of issue 4 come in between.
+  const auto ids = reg.ids();
+  ASSERT_GE(ids.size(), 5u);
+  EXPECT_EQ(std::vector<std::string>(ids.begin(), ids.begin() + 4),
+            (std::vector<std::string>{"nav.hydroblock", "nav.dvl-a50", "nav.nmea", "xtf"}));
+  EXPECT_EQ(ids.back(), "nav.csv");
+  EXPECT_NE(std::find(ids.begin(), ids.end(), "kongsberg.all"), ids.end());
   for (const auto& d : reg.decoders()) {
     EXPECT_FALSE(d.description.empty()) << d.id;
     EXPECT_NE(d.docs.find("docs/"), std::string::npos) << d.id;
@@ -34,7 +41,7 @@ TEST(Registry, ListsTheNavigationDecodersWithDescriptionsDocsAndOptions) {
   EXPECT_NE(reg.options().find_key("nav.csv.time_column"), nullptr);
   EXPECT_NE(reg.options().find_key("nav.dvl-a50.start_time"), nullptr);
   const auto j = reg.to_json();
-  ASSERT_EQ(j.size(), 5u);
+  ASSERT_EQ(j.size(), ids.size());
   EXPECT_EQ(j[2]["id"], "nav.nmea");
   EXPECT_TRUE(j[2]["options"].is_array());
   EXPECT_NE(reg.list_text().find("nav.dvl-a50"), std::string::npos);
