@@ -5,6 +5,7 @@ auvkit_add_module(decode KIND LIGHT
     csv.cpp
     decoder.cpp
     dvl_a50.cpp
+    gsf.cpp
     hydroblock.cpp
     kongsberg_all.cpp
     nmea.cpp
@@ -25,6 +26,7 @@ if(AUVKIT_BUILD_TESTS)
       tests/csv_test.cpp
       tests/dvl_a50_test.cpp
       tests/fuzz_corpus_test.cpp
+      tests/gsf_test.cpp
       tests/hydroblock_test.cpp
       tests/kongsberg_all_test.cpp
       tests/nmea_test.cpp

@@ -11,6 +11,7 @@ DecoderInfo nmea_decoder();        // nav.nmea (nmea.cpp)
 DecoderInfo xtf_decoder();         // xtf (xtf.cpp)
 DecoderInfo oculus_decoder();      // oculus (oculus.cpp)
 DecoderInfo kongsberg_all_decoder();  // kongsberg.all (kongsberg_all.cpp)
+DecoderInfo gsf_decoder();            // gsf (gsf.cpp)
 DecoderInfo csv_decoder();         // nav.csv (csv.cpp)
 
 }  // namespace auvkit::decode

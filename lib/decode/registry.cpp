@@ -12,8 +12,9 @@ const Registry& registry() {
     reg.add(nmea_decoder());
     reg.add(xtf_decoder());
     reg.add(oculus_decoder());
-    // Later: gsf, LCM, images (issue 4).
+    // Later: LCM, images (issue 4).
     reg.add(kongsberg_all_decoder());
+    reg.add(gsf_decoder());
     reg.add(csv_decoder());  // generic: last, so any specific format wins a tie
     return reg;
   }();

@@ -163,7 +163,9 @@ TEST_F(SonarDecodeCli, UnrecognisedInputExitsThreeNamingTheFileAndTheFormatsTrie
   EXPECT_EQ(r.exit_code, 3) << r.err;
   EXPECT_NE(r.err.find("junk.bin"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("nav.hydroblock, nav.dvl-a50, nav.nmea, xtf, "), std::string::npos) << r.err;
-  EXPECT_NE(r.err.find("kongsberg.all, nav.csv"), std::string::npos) << r.err;
+  // The sonar decoders of issue 4 are listed between xtf and the generic nav.csv, which comes last.
+  EXPECT_NE(r.err.find("kongsberg.all, "), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find(", nav.csv)"), std::string::npos) << r.err;
   EXPECT_FALSE(std::filesystem::exists(out));
   auto empty = run_command("printf '' | " + tool() + " > /dev/null");
   EXPECT_EQ(empty.exit_code, 3) << empty.err;
