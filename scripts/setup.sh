@@ -29,6 +29,10 @@ packages+=(
 packages+=(
   libgdal-dev gdal-bin libhdf5-dev gmt
 )
+# Pose-graph SLAM (slam-batch, lib/slam): Ceres 2.1 (pulls SuiteSparse/CHOLMOD, glog, gflags).
+packages+=(
+  libceres-dev
+)
 # Python 3 parses KML and CSV back in the export tests (ElementTree, csv) and runs scripts/map_accuracy.sh.
 packages+=(
   python3

@@ -6,6 +6,7 @@ auvkit_add_module(core KIND LIGHT
     options.cpp
     progress.cpp
     sha256.cpp
+    statistics.cpp
     summary.cpp
     time.cpp
   DEPS nlohmann_json::nlohmann_json Threads::Threads)
@@ -16,6 +17,7 @@ if(AUVKIT_BUILD_TESTS)
     SOURCES
       tests/io_test.cpp
       tests/options_test.cpp
+      tests/statistics_test.cpp
       tests/time_test.cpp
     DEPS auvkit::core)
 endif()

@@ -69,6 +69,13 @@ if(AUVKIT_BUILD_TESTS)
   add_dependencies(mosaic_sim_tests auv-sim sonar-decode)
 endif()
 
+# slam-batch drives the Ceres back end (lib/slam): a heavy module of its own.
+if(TARGET auvkit::slam)
+  auvkit_add_module(tools_slam KIND HEAVY
+    SOURCES slam_batch.cpp
+    DEPS auvkit::core auvkit::posegraph auvkit::slam)
+endif()
+
 # map-export and the exporters it drives link GDAL (lib/export): a heavy module of its own, so that the
 # light tools stay light. Each part lists its own sources.
 set(TOOLS_MAP_LEAD_SOURCES

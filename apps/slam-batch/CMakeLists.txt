@@ -1,0 +1,3 @@
+if(TARGET auvkit::tools_slam)
+  auvkit_add_tool(slam-batch SOURCES main.cpp DEPS auvkit::tools_slam)
+endif()

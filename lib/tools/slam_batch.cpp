@@ -1,0 +1,449 @@
+#include "tools/slam_batch.h"
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <iomanip>
+#include <iostream>
+#include <set>
+#include <sstream>
+
+#include "core/error.h"
+#include "core/io.h"
+#include "core/summary.h"
+#include "posegraph/graph_io.h"
+#include "posegraph/information.h"
+#include "posegraph/initialization.h"
+#include "posegraph/objective.h"
+#include "posegraph/pcm.h"
+#include "posegraph/trajectory_io.h"
+#include "slam/solver.h"
+
+namespace auvkit::tools {
+namespace {
+
+using core::OptionType;
+using posegraph::GraphFormat;
+using posegraph::PoseGraph;
+
+// ------------------------------------------------------------------ shared by the subcommands
+
+void add_format_option(core::OptionTable& t, const std::string& key, const std::string& flag,
+                       const std::string& what) {
+  t.add({.key = key,
+         .flag = flag,
+         .type = OptionType::kChoice,
+         .default_value = "",
+         .help =
+             what + " (default: from the file name: .g2o, .graph/.toro, .txt sniffed between TORO and iSAM)",
+         .choices = {"", "g2o", "toro", "isam"}});
+}
+
+std::optional<GraphFormat> format_option(const core::Invocation& inv, const std::string& key) {
+  const std::string text = inv.options.get_string(key);
+  if (text.empty()) return std::nullopt;
+  return posegraph::parse_graph_format(text);
+}
+
+PoseGraph read_input_graph(const std::string& path, std::optional<GraphFormat> format,
+                           core::RunSummary& summary, posegraph::GraphReadReport& report) {
+  if (path == "-") {
+    if (!format) throw core::UsageError("reading a graph from standard input needs --format");
+    return posegraph::read_graph(std::cin, "<stdin>", *format, {}, &report);
+  }
+  PoseGraph graph = posegraph::read_graph(path, format, {}, &report);
+  summary.set("input", path);
+  summary.set("format", posegraph::to_string(report.format));
+  summary.set("dimension", graph.planar() ? 2 : 3);
+  summary.set("poses", graph.poses().size());
+  summary.set("landmarks", graph.landmarks().size());
+  summary.set("edges", graph.edges.size());
+  summary.set("factors", graph.factor_count());
+  if (report.composed_initial_guess)
+    summary.set("initial_guess", "composed from the edges (no vertices in the file)");
+  for (const auto& [tag, count] : report.skipped_tags)
+    summary.add("skipped_tag_" + tag, static_cast<int64_t>(count));
+  return graph;
+}
+
+GraphFormat output_format(const std::string& output, std::optional<GraphFormat> given, GraphFormat input) {
+  if (given) return *given;
+  if (output == "-") return input;
+  const std::string ext = std::filesystem::path(output).extension().string();
+  if (ext == ".g2o") return GraphFormat::kG2o;
+  if (ext == ".graph" || ext == ".toro") return GraphFormat::kToro;
+  if (ext == ".txt") return GraphFormat::kIsam;
+  throw core::UsageError("output " + output +
+                         ": cannot tell the graph format from the name; use .g2o, "
+                         ".graph/.toro, .txt (iSAM) or --output-format");
+}
+
+void write_text(const std::string& path, const std::string& text) {
+  auto sink = core::open_sink(path, /*allow_terminal=*/true);
+  sink->write(text.data(), text.size());
+  sink->commit();
+}
+
+nlohmann::ordered_json objective_json(const posegraph::SeSyncObjective& f, double chi2) {
+  nlohmann::ordered_json j;
+  j["sesync_F"] = f.total;
+  j["sesync_rotation"] = f.rotation;
+  j["sesync_translation"] = f.translation;
+  j["chi2"] = chi2;
+  return j;
+}
+
+// ------------------------------------------------------------------ solve
+
+core::ToolSpec solve_spec() {
+  core::ToolSpec s;
+  s.name = "slam-batch solve";
+  s.purpose = "optimise a pose graph (g2o, TORO or iSAM file) on Ceres";
+  s.usage = "[options] GRAPH [-o SOLVED_GRAPH]";
+  s.details =
+      "Reads the graph, checks every information matrix (--information), rejects inconsistent loop "
+      "closures (--outliers), initialises the poses (--init; chordal relaxation by default, which reaches "
+      "the global basin where Gauss-Newton from odometry does not), then runs Levenberg-Marquardt with "
+      "rotations on their manifold and writes the solved graph (standard output unless -o). The summary "
+      "gives the SE-Sync objective F and chi2 at the file's guess, after initialisation and at the solution "
+      "(docs/slam/objective.md).";
+  s.examples = {"slam-batch solve torus3D.g2o -o torus3D-solved.g2o --tum torus3D.tum",
+                "slam-batch solve manhattan.g2o --outliers pcm --json -o /dev/null",
+                "slam-batch solve cubicle.g2o --information decouple --covariances cov.json -o out.g2o"};
+  s.min_inputs = 1;
+  s.max_inputs = 1;
+  s.binary_output = false;
+  auto& t = s.options;
+  add_format_option(t, "format", "format", "input graph format");
+  add_format_option(t, "output_format", "output-format", "output graph format");
+  t.add({.key = "init",
+         .flag = "init",
+         .type = OptionType::kChoice,
+         .default_value = "chordal",
+         .help =
+             "initial poses: chordal (relaxation, Carlone et al. 2015), spanning_tree (compose along the "
+             "least-uncertain tree), odometry (compose the odometry chain) or none (the file's own guess)",
+         .choices = {"chordal", "spanning_tree", "odometry", "none"}});
+  t.add({.key = "information",
+         .flag = "information",
+         .type = OptionType::kChoice,
+         .default_value = "decouple",
+         .help = "what to do with an information matrix that is not positive definite: decouple (drop the "
+                 "translation-rotation coupling, then the coupling inside a block, then clip), clip (raise "
+                 "eigenvalues to a floor), reject (drop the factor) or fail; each one is named in a warning",
+         .choices = {"decouple", "clip", "reject", "fail"}});
+  t.add({.key = "outliers",
+         .flag = "outliers",
+         .type = OptionType::kChoice,
+         .default_value = "none",
+         .help = "loop-closure outlier rejection: none, pcm (pairwise consistency maximisation before the "
+                 "solve), gnc (graduated non-convexity with truncated least squares during it) or pcm+gnc",
+         .choices = {"none", "pcm", "gnc", "pcm+gnc"}});
+  t.add({.key = "outlier_probability",
+         .flag = "outlier-probability",
+         .type = OptionType::kDouble,
+         .default_value = "0.99",
+         .help = "chi-square probability of the PCM consistency gate and of GNC's inlier threshold",
+         .min = 1e-6,
+         .max = 1 - 1e-9});
+  t.add({.key = "loss",
+         .flag = "loss",
+         .type = OptionType::kString,
+         .help =
+             "robust loss per factor type, TYPE=KIND[:SCALE] (types odometry, loop_closure, prior, depth, "
+             "roll_pitch, position, planar, camera, landmark; kinds none, huber, cauchy, soft_l1, tukey; "
+             "scale in sigmas, default 1); repeatable",
+         .repeatable = true});
+  t.add({.key = "max_iterations",
+         .flag = "max-iterations",
+         .type = OptionType::kInt,
+         .default_value = "200",
+         .help = "Levenberg-Marquardt iterations at most",
+         .min = 1});
+  t.add({.key = "minimizer",
+         .flag = "minimizer",
+         .type = OptionType::kChoice,
+         .default_value = "lm",
+         .help = "trust-region strategy: lm (Levenberg-Marquardt) or dogleg",
+         .choices = {"lm", "dogleg"}});
+  t.add({.key = "threads",
+         .flag = "threads",
+         .type = OptionType::kInt,
+         .default_value = "1",
+         .help = "solver threads",
+         .min = 1,
+         .max = 256});
+  t.add({.key = "tum",
+         .flag = "tum",
+         .type = OptionType::kString,
+         .help = "also write the trajectory as TUM text (stamp tx ty tz qx qy qz qw; stamp = the vertex id "
+                 "when the graph has no times)"});
+  t.add({.key = "kitti",
+         .flag = "kitti",
+         .type = OptionType::kString,
+         .help = "also write the trajectory as KITTI text (the 3x4 [R|t] of each pose, row-major)"});
+  t.add({.key = "landmarks",
+         .flag = "landmarks",
+         .type = OptionType::kString,
+         .help = "also write the landmarks as CSV (id,x_m,y_m,z_m[,sigma_x_m,sigma_y_m,sigma_z_m])"});
+  t.add({.key = "covariances",
+         .flag = "covariances",
+         .type = OptionType::kString,
+         .help = "compute per-pose marginal covariances (gauge: the anchored poses) and write them as JSON "
+                 "lines {id, covariance (row-major; x y z rx ry rz, rotation in the body frame; 2-D x y "
+                 "theta)}"});
+  t.add({.key = "verbose",
+         .flag = "verbose",
+         .short_flag = 'v',
+         .type = OptionType::kBool,
+         .default_value = "false",
+         .help = "print the solver's iterations on standard error"});
+  return s;
+}
+
+slam::SolverOptions solver_options(const core::Invocation& inv) {
+  slam::SolverOptions o;
+  o.max_iterations = static_cast<int>(inv.options.get_int("max_iterations"));
+  o.minimizer = inv.options.get_string("minimizer") == "dogleg"
+                    ? slam::SolverOptions::Minimizer::kDogleg
+                    : slam::SolverOptions::Minimizer::kLevenbergMarquardt;
+  o.threads = static_cast<int>(inv.options.get_int("threads"));
+  o.verbose = inv.options.get_bool("verbose");
+  for (const std::string& item : inv.options.get_list("loss")) {
+    const auto eq = item.find('=');
+    if (eq == std::string::npos)
+      throw core::UsageError("--loss " + item + ": expected TYPE=KIND[:SCALE], e.g. loop_closure=cauchy:2");
+    const slam::FactorType type = slam::parse_factor_type(item.substr(0, eq));
+    o.losses[static_cast<std::size_t>(type)] = slam::parse_robust_loss(item.substr(eq + 1));
+  }
+  const std::string outliers = inv.options.get_string("outliers");
+  o.gnc.enabled = outliers == "gnc" || outliers == "pcm+gnc";
+  o.gnc.inlier_probability = inv.options.get_double("outlier_probability");
+  o.covariances = inv.options.has("covariances");
+  if (auto e = o.check()) throw core::UsageError(*e);
+  return o;
+}
+
+std::string landmarks_csv(const PoseGraph& graph, const slam::SolveReport& report) {
+  std::ostringstream s;
+  s << std::setprecision(12);
+  const bool sigmas = !report.landmark_covariances.empty();
+  s << "id,x_m,y_m,z_m" << (sigmas ? ",sigma_x_m,sigma_y_m,sigma_z_m" : "") << "\n";
+  for (std::size_t i = 0; i < graph.landmarks().size(); ++i) {
+    const auto& l = graph.landmarks()[i];
+    s << l.id << "," << l.p_world_m.x() << "," << l.p_world_m.y() << "," << l.p_world_m.z();
+    if (sigmas) {
+      const Eigen::Matrix3d& c = report.landmark_covariances[i].covariance;
+      s << "," << std::sqrt(c(0, 0)) << "," << std::sqrt(c(1, 1)) << "," << std::sqrt(c(2, 2));
+    }
+    s << "\n";
+  }
+  return s.str();
+}
+
+std::string covariances_jsonl(const slam::SolveReport& report) {
+  std::ostringstream s;
+  for (const auto& c : report.pose_covariances) {
+    nlohmann::ordered_json j;
+    j["id"] = c.id;
+    j["dimension"] = c.covariance.rows();
+    std::vector<double> values;
+    for (Eigen::Index r = 0; r < c.covariance.rows(); ++r)
+      for (Eigen::Index k = 0; k < c.covariance.cols(); ++k) values.push_back(c.covariance(r, k));
+    j["covariance"] = values;
+    s << j.dump() << "\n";
+  }
+  return s.str();
+}
+
+core::ExitCode run_solve(core::Invocation& inv) {
+  core::RunSummary summary(inv.tool);
+  posegraph::GraphReadReport read_report;
+  const auto input_format = format_option(inv, "format");
+  PoseGraph graph = read_input_graph(inv.inputs.front(), input_format, summary, read_report);
+  const GraphFormat out_format =
+      output_format(inv.output, format_option(inv, "output_format"), read_report.format);
+  slam::SolverOptions options = solver_options(inv);
+
+  // Information matrices.
+  posegraph::InformationOptions info;
+  info.repair = posegraph::parse_information_repair(inv.options.get_string("information"));
+  const auto info_report = posegraph::check_information(graph, info);
+  summary.set("information_repaired", info_report.repaired);
+  summary.set("information_rejected", info_report.rejected);
+  if (!inv.quiet) {
+    for (const auto& w : info_report.warnings) std::cerr << inv.tool << ": warning: " << w << "\n";
+    if (info_report.repaired + info_report.rejected > info_report.warnings.size()) {
+      std::cerr << inv.tool << ": warning: "
+                << (info_report.repaired + info_report.rejected - info_report.warnings.size())
+                << " more information matrices were not positive definite\n";
+    }
+  }
+
+  nlohmann::ordered_json objectives;
+  objectives["file_guess"] = objective_json(posegraph::sesync_objective(graph), posegraph::chi2(graph));
+
+  // Loop-closure consistency before the solve.
+  const std::string outliers = inv.options.get_string("outliers");
+  std::vector<std::size_t> rejected_edges;
+  if (outliers == "pcm" || outliers == "pcm+gnc") {
+    posegraph::PcmOptions pcm;
+    pcm.probability = inv.options.get_double("outlier_probability");
+    const auto pcm_report = posegraph::pairwise_consistency(graph, pcm);
+    if (!inv.quiet) std::cerr << inv.tool << ": " << pcm_report.brief() << "\n";
+    summary.set("pcm_rejected", pcm_report.rejected.size());
+    summary.set("pcm_exact", pcm_report.exact);
+    rejected_edges = pcm_report.rejected;
+    const std::set<std::size_t> drop(pcm_report.rejected.begin(), pcm_report.rejected.end());
+    std::vector<posegraph::RelativePoseEdge> kept;
+    for (std::size_t i = 0; i < graph.edges.size(); ++i) {
+      if (!drop.count(i)) kept.push_back(std::move(graph.edges[i]));
+    }
+    graph.edges = std::move(kept);
+  }
+
+  // Initial values.
+  const std::string init = inv.options.get_string("init");
+  if (init != "none") {
+    posegraph::InitializationOptions io;
+    io.method = init == "chordal"         ? posegraph::InitializationOptions::Method::kChordal
+                : init == "spanning_tree" ? posegraph::InitializationOptions::Method::kSpanningTree
+                                          : posegraph::InitializationOptions::Method::kOdometry;
+    const auto ir = posegraph::initialize(graph, io);
+    summary.set("init", ir.method);
+    summary.set("init_seconds", ir.seconds);
+    objectives["initialised"] = objective_json(posegraph::sesync_objective(graph), posegraph::chi2(graph));
+  } else {
+    summary.set("init", "none");
+  }
+
+  const slam::SolveReport report = slam::optimize(graph, options);
+  objectives["solution"] = objective_json(posegraph::sesync_objective(graph), posegraph::chi2(graph));
+  summary.set("solver_seconds", report.seconds);
+  summary.set("iterations", report.iterations);
+  summary.set("converged", report.converged);
+  summary.set("termination", report.termination);
+  summary.set("initial_cost", report.initial_cost);
+  summary.set("final_cost", report.final_cost);
+  if (options.gnc.enabled) {
+    summary.set("gnc_rejected", report.rejected_loop_closures.size());
+    summary.set("gnc_outer_iterations", report.gnc_outer_iterations);
+  }
+  summary.set("objective", objectives);
+  if (!inv.quiet) {
+    std::ostringstream line;
+    line << std::setprecision(10) << inv.tool << ": SE-Sync F "
+         << objectives["file_guess"]["sesync_F"].get<double>();
+    if (objectives.contains("initialised"))
+      line << " at the file's guess, " << objectives["initialised"]["sesync_F"].get<double>() << " after "
+           << init;
+    line << ", " << objectives["solution"]["sesync_F"].get<double>() << " at the solution ("
+         << report.iterations << " iterations, " << std::setprecision(3) << report.seconds << " s)\n";
+    std::cerr << line.str();
+  }
+
+  // Products.
+  std::ostringstream graph_text;
+  posegraph::write_graph(graph, graph_text, out_format);
+  write_text(inv.output, graph_text.str());
+  if (inv.options.has("tum"))
+    posegraph::write_tum(graph, std::filesystem::path(inv.options.get_string("tum")));
+  if (inv.options.has("kitti"))
+    posegraph::write_kitti(graph, std::filesystem::path(inv.options.get_string("kitti")));
+  if (inv.options.has("landmarks"))
+    write_text(inv.options.get_string("landmarks"), landmarks_csv(graph, report));
+  if (inv.options.has("covariances"))
+    write_text(inv.options.get_string("covariances"), covariances_jsonl(report));
+  return core::report(inv, summary, /*data_on_stdout=*/inv.output == "-");
+}
+
+// ------------------------------------------------------------------ evaluate
+
+core::ToolSpec evaluate_spec() {
+  core::ToolSpec s;
+  s.name = "slam-batch evaluate";
+  s.purpose = "the SE-Sync objective F and chi2 of a graph, at its own poses or at another file's";
+  s.usage = "[options] GRAPH [--solution SOLVED_GRAPH]";
+  s.details =
+      "F = sum kappa |R_j - R_i R_ij|_F^2 + tau |t_j - t_i - R_i t_ij|^2 over the relative-pose edges, with "
+      "SE-Sync's isotropic weights from each information matrix and no 1/2 (docs/slam/objective.md). With "
+      "--solution, the poses come from that file (any format; matched by vertex id) and the edges from "
+      "GRAPH, "
+      "so solutions of different solvers are scored on the same measurements.";
+  s.examples = {"slam-batch evaluate torus3D.g2o --solution solved.g2o --json"};
+  s.min_inputs = 1;
+  s.max_inputs = 1;
+  s.writes_output = false;
+  auto& t = s.options;
+  add_format_option(t, "format", "format", "graph format");
+  t.add({.key = "solution",
+         .flag = "solution",
+         .type = OptionType::kString,
+         .help = "take the poses from this graph file (every pose of GRAPH must be in it)"});
+  return s;
+}
+
+core::ExitCode run_evaluate(core::Invocation& inv) {
+  core::RunSummary summary(inv.tool);
+  posegraph::GraphReadReport read_report;
+  PoseGraph graph = read_input_graph(inv.inputs.front(), format_option(inv, "format"), summary, read_report);
+  if (inv.options.has("solution")) {
+    const std::string path = inv.options.get_string("solution");
+    const PoseGraph solution = posegraph::read_graph(path);
+    for (auto& v : graph.poses()) {
+      const auto* s = solution.find_pose(v.id);
+      if (!s)
+        throw core::InputError(path, std::nullopt, "has no pose " + std::to_string(v.id) + " of the graph");
+      v.T_world_body = s->T_world_body;
+    }
+    summary.set("solution", path);
+  }
+  const auto f = posegraph::sesync_objective(graph);
+  summary.set("objective", objective_json(f, posegraph::chi2(graph)));
+  if (!inv.quiet && !inv.json) {
+    std::cout << std::setprecision(10) << "sesync_F " << f.total << "\nsesync_rotation " << f.rotation
+              << "\nsesync_translation " << f.translation << "\nchi2 " << posegraph::chi2(graph) << "\n";
+  }
+  return core::report(inv, summary, /*data_on_stdout=*/true);
+}
+
+// ------------------------------------------------------------------ convert
+
+core::ToolSpec convert_spec() {
+  core::ToolSpec s;
+  s.name = "slam-batch convert";
+  s.purpose = "rewrite a graph file in another format (g2o, TORO, iSAM)";
+  s.usage = "[options] GRAPH -o OUT";
+  s.examples = {"slam-batch convert csail.toro -o csail.g2o", "slam-batch convert city10000.txt -o city.g2o"};
+  s.min_inputs = 1;
+  s.max_inputs = 1;
+  s.binary_output = false;
+  add_format_option(s.options, "format", "format", "input graph format");
+  add_format_option(s.options, "output_format", "output-format", "output graph format");
+  return s;
+}
+
+core::ExitCode run_convert(core::Invocation& inv) {
+  core::RunSummary summary(inv.tool);
+  posegraph::GraphReadReport read_report;
+  PoseGraph graph = read_input_graph(inv.inputs.front(), format_option(inv, "format"), summary, read_report);
+  const GraphFormat out = output_format(inv.output, format_option(inv, "output_format"), read_report.format);
+  std::ostringstream text;
+  posegraph::write_graph(graph, text, out);
+  write_text(inv.output, text.str());
+  summary.set("output_format", posegraph::to_string(out));
+  return core::report(inv, summary, /*data_on_stdout=*/inv.output == "-");
+}
+
+}  // namespace
+
+std::vector<core::Subcommand> slam_batch_subcommands() {
+  return {{solve_spec(), run_solve}, {evaluate_spec(), run_evaluate}, {convert_spec(), run_convert}};
+}
+
+int slam_batch_main(int argc, char** argv) {
+  return core::run_subcommands("slam-batch", "pose-graph SLAM: solve, evaluate and convert pose graphs",
+                               slam_batch_subcommands(), argc, argv);
+}
+
+}  // namespace auvkit::tools
