@@ -7,8 +7,10 @@ set(POSEGRAPH_IO_SOURCES graph_io.cpp trajectory_io.cpp)
 set(POSEGRAPH_INIT_SOURCES initialization.cpp objective.cpp)
 set(POSEGRAPH_PCM_SOURCES max_clique.cpp outliers.cpp pcm.cpp)
 
+set(POSEGRAPH_MISSION_SOURCES mission_graph.cpp)
+
 set(POSEGRAPH_SOURCES ${POSEGRAPH_CORE_SOURCES} ${POSEGRAPH_IO_SOURCES} ${POSEGRAPH_INIT_SOURCES}
-    ${POSEGRAPH_PCM_SOURCES})
+    ${POSEGRAPH_PCM_SOURCES} ${POSEGRAPH_MISSION_SOURCES})
 auvkit_add_module(posegraph KIND LIGHT
   SOURCES ${POSEGRAPH_SOURCES}
   DEPS Eigen3::Eigen auvkit::core auvkit::geo)

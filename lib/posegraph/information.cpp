@@ -155,10 +155,11 @@ bool check_one(Eigen::MatrixXd& information, const std::string& name, const Sour
     why << "information is not positive definite: smallest eigenvalue " << s.min << ", largest " << s.max;
   }
   if (options.repair == InformationRepair::kFail) {
+    std::string where = name;
+    if (source.line) where += " on line " + std::to_string(source.line);
     throw core::InputError(
         source.file, std::nullopt,
-        name + ": " + why.str() + " (repair it with --information clip|decouple, or reject it)",
-        source.line ? std::optional<uint64_t>(source.line) : std::nullopt);
+        where + ": " + why.str() + " (repair it with --information clip|decouple, or reject it)");
   }
   auto repaired =
       s.finite ? repair_information(information, options.repair, options.relative_floor) : std::nullopt;

@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "core/error.h"
+#include "core/statistics.h"
 
 namespace auvkit::posegraph {
 
@@ -77,17 +78,6 @@ double mahalanobis2(const Vector6d& r, const Matrix6d& sigma, bool planar) {
   return r.dot(sigma.ldlt().solve(r));
 }
 
-// Regularised lower incomplete gamma P(a, x) by its power series (converges for every x >= 0).
-double lower_gamma_p(double a, double x) {
-  if (x <= 0) return 0.0;
-  double term = 1.0 / a, sum = term;
-  for (int n = 1; n < 10000 && term > sum * 1e-16; ++n) {
-    term *= x / (a + n);
-    sum += term;
-  }
-  return std::min(1.0, sum * std::exp(-x + a * std::log(x) - std::lgamma(a)));
-}
-
 }  // namespace
 
 Matrix6d se3_adjoint(const geo::Pose3& T) {
@@ -141,21 +131,6 @@ Vector6d se3_log(const geo::Pose3& T) {
 
 Matrix6d edge_covariance(const RelativePoseEdge& edge, Dimension dimension) {
   return covariance_of(edge, dimension, kNoIndex);
-}
-
-double chi_square_quantile(double probability, int dof) {
-  if (!(probability > 0 && probability < 1))
-    throw core::UsageError("chi_square_quantile: probability = " + std::to_string(probability) +
-                           ", must be in (0, 1)");
-  if (dof <= 0) throw core::UsageError("chi_square_quantile: dof = " + std::to_string(dof) + ", must be > 0");
-  const double a = 0.5 * dof;
-  double lo = 0.0, hi = std::max(1.0, 2.0 * dof);
-  while (lower_gamma_p(a, 0.5 * hi) < probability) hi *= 2;
-  for (int i = 0; i < 200 && hi - lo > 1e-12 * hi; ++i) {
-    const double mid = 0.5 * (lo + hi);
-    (lower_gamma_p(a, 0.5 * mid) < probability ? lo : hi) = mid;
-  }
-  return 0.5 * (lo + hi);
 }
 
 std::optional<std::string> PcmOptions::check() const {
@@ -271,7 +246,7 @@ PcmReport pairwise_consistency(const PoseGraph& graph, const PcmOptions& options
   const bool planar = graph.planar();
   PcmReport report;
   report.gate =
-      options.threshold ? *options.threshold : chi_square_quantile(options.probability, planar ? 3 : 6);
+      options.threshold ? *options.threshold : core::chi_square_quantile(options.probability, planar ? 3 : 6);
 
   const OdometryChain chain(graph);
   std::vector<std::size_t> tested_edges;  // consistency-graph node -> edge index

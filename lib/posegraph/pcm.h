@@ -116,7 +116,4 @@ geo::Pose3 se3_exp(const Vector6d& xi);
 // when the information is not positive definite or has the wrong size.
 Matrix6d edge_covariance(const RelativePoseEdge& edge, Dimension dimension);
 
-// Quantile of the chi-square distribution with dof degrees of freedom at probability p in (0, 1).
-double chi_square_quantile(double probability, int dof);
-
 }  // namespace auvkit::posegraph

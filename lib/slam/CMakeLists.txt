@@ -14,4 +14,12 @@ if(AUVKIT_BUILD_TESTS)
   auvkit_add_test(slam_tests
     SOURCES tests/solver_test.cpp
     DEPS auvkit::slam)
+  # The standard benchmarks from ../shared/data/posegraph against the published figures (skips without it).
+  auvkit_add_test(slam_benchmark_graph_tests
+    SOURCES tests/benchmark_graphs_test.cpp
+    DEPS auvkit::slam auvkit::posegraph)
+  # Wrong loop closures injected into real graphs, rejected by PCM and GNC, scored (docs/slam/outliers.md).
+  auvkit_add_test(slam_outlier_tests
+    SOURCES tests/loop_closure_outliers_test.cpp
+    DEPS auvkit::slam auvkit::posegraph)
 endif()

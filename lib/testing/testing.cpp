@@ -5,8 +5,8 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
-#include <sstream>
 #include <random>
+#include <sstream>
 #include <system_error>
 
 namespace auvkit::testing {
@@ -71,6 +71,38 @@ TempDir::TempDir() {
 TempDir::~TempDir() {
   std::error_code ec;
   std::filesystem::remove_all(path_, ec);
+}
+
+std::string mutate_text(std::string v, std::mt19937& rng, std::string_view insertable) {
+  if (v.empty()) return v;
+  auto pick = [&](std::size_t n) { return static_cast<std::size_t>(rng() % n); };
+  switch (rng() % 4) {
+    case 0:  // flip a few bytes
+      for (int i = 0, n = 1 + static_cast<int>(pick(8)); i < n; ++i)
+        v[pick(v.size())] = static_cast<char>(rng());
+      break;
+    case 1:  // truncate
+      v.resize(pick(v.size()));
+      break;
+    case 2: {  // insert characters of the format
+      const std::size_t at = pick(v.size());
+      for (int i = 0, n = 1 + static_cast<int>(pick(16)); i < n && !insertable.empty(); ++i)
+        v.insert(v.begin() + static_cast<long>(at), insertable[pick(insertable.size())]);
+      break;
+    }
+    default: {  // delete a range
+      const std::size_t at = pick(v.size());
+      v.erase(at, std::min(v.size() - at, 1 + pick(32)));
+    }
+  }
+  return v;
+}
+
+std::string read_text_file(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
 }
 
 }  // namespace auvkit::testing

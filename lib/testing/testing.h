@@ -2,7 +2,9 @@
 #pragma once
 
 #include <filesystem>
+#include <random>
 #include <string>
+#include <string_view>
 
 namespace auvkit::testing {
 
@@ -24,6 +26,13 @@ std::string tool_path(const std::string& name);
 // Single-quoted for the shell.
 std::string shell_quote(const std::string& s);
 
+// The fuzz harnesses' corpus tests (lib/*/tests/*_fuzz_test.cpp): one random damage to a text input, the
+// kind a fuzzer tries first: a few bytes flipped, a truncation, a run of characters from `insertable`
+// inserted (digits, signs, separators of the format), or a range deleted.
+std::string mutate_text(std::string text, std::mt19937& rng, std::string_view insertable);
+// A whole file as bytes ("" when it cannot be read).
+std::string read_text_file(const std::filesystem::path& path);
+
 // A fresh directory removed when the object dies.
 class TempDir {
  public:
@@ -41,9 +50,9 @@ class TempDir {
 }  // namespace auvkit::testing
 
 // Skips the current test, naming the missing file, when shared data is not on this machine.
-#define AUVKIT_REQUIRE_SHARED(path_var, relative)                                              \
-  const auto path_var = ::auvkit::testing::shared_data(relative);                             \
-  if (path_var.empty()) {                                                                     \
+#define AUVKIT_REQUIRE_SHARED(path_var, relative)                                               \
+  const auto path_var = ::auvkit::testing::shared_data(relative);                               \
+  if (path_var.empty()) {                                                                       \
     GTEST_SKIP() << "shared data absent: " << (::auvkit::testing::shared_data_dir() / relative) \
-                 << " (set AUVKIT_SHARED_DATA to the shared/data folder)";                    \
+                 << " (set AUVKIT_SHARED_DATA to the shared/data folder)";                      \
   }

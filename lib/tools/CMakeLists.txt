@@ -72,8 +72,9 @@ endif()
 # slam-batch drives the Ceres back end (lib/slam): a heavy module of its own.
 if(TARGET auvkit::slam)
   auvkit_add_module(tools_slam KIND HEAVY
-    SOURCES slam_batch.cpp
-    DEPS auvkit::core auvkit::posegraph auvkit::slam)
+    SOURCES mission_inputs.cpp slam_batch.cpp
+    DEPS auvkit::tools auvkit::msg auvkit::log auvkit::proto auvkit::geo auvkit::core auvkit::posegraph
+         auvkit::slam)
 endif()
 
 # map-export and the exporters it drives link GDAL (lib/export): a heavy module of its own, so that the
@@ -106,4 +107,20 @@ if(AUVKIT_BUILD_TESTS AND TARGET auvkit::tools_map)
     DEPS auvkit::eval_proto auvkit::msg auvkit::log auvkit::proto ${GeographicLib_LIBRARIES}
          nlohmann_json::nlohmann_json)
   add_dependencies(map_export_tests map-export sonar-decode auv-sim auv-eval detect track)
+endif()
+
+if(AUVKIT_BUILD_TESTS AND TARGET auvkit::tools_slam)
+  # slam-batch end to end on the shared benchmark graphs: SE-Sync's published optimum, the files' own
+  # contents and the posegraph readers reading back what the tool wrote (docs/tools/slam-batch.md).
+  auvkit_add_test(slam_batch_tests SOURCES tests/slam_batch_test.cpp DEPS auvkit::posegraph nlohmann_json::nlohmann_json)
+  add_dependencies(slam_batch_tests slam-batch)
+endif()
+
+if(AUVKIT_BUILD_TESTS AND TARGET auvkit::tools_slam)
+  # The pose graph of an auv-sim mission's navigation (DVL, AHRS, depth, USBL), solved and scored against
+  # /truth/pose; build_mission_graph on exact synthetic inputs (docs/slam/missions.md).
+  auvkit_add_test(mission_graph_tests SOURCES tests/mission_graph_test.cpp
+    DEPS auvkit::tools_slam auvkit::eval auvkit::slam auvkit::posegraph auvkit::msg auvkit::log auvkit::proto
+         nlohmann_json::nlohmann_json)
+  add_dependencies(mission_graph_tests auv-sim slam-batch auv-eval)
 endif()

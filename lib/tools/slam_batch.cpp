@@ -8,16 +8,22 @@
 #include <set>
 #include <sstream>
 
+#include "auvkit/nav.pb.h"
 #include "core/error.h"
 #include "core/io.h"
 #include "core/summary.h"
+#include "msg/proto_io.h"
 #include "posegraph/graph_io.h"
 #include "posegraph/information.h"
 #include "posegraph/initialization.h"
+#include "posegraph/mission_graph.h"
 #include "posegraph/objective.h"
 #include "posegraph/pcm.h"
 #include "posegraph/trajectory_io.h"
 #include "slam/solver.h"
+#include "tools/log_io.h"
+#include "tools/log_reader.h"
+#include "tools/mission_inputs.h"
 
 namespace auvkit::tools {
 namespace {
@@ -47,11 +53,13 @@ std::optional<GraphFormat> format_option(const core::Invocation& inv, const std:
 
 PoseGraph read_input_graph(const std::string& path, std::optional<GraphFormat> format,
                            core::RunSummary& summary, posegraph::GraphReadReport& report) {
+  PoseGraph graph;
   if (path == "-") {
     if (!format) throw core::UsageError("reading a graph from standard input needs --format");
-    return posegraph::read_graph(std::cin, "<stdin>", *format, {}, &report);
+    graph = posegraph::read_graph(std::cin, "<stdin>", *format, {}, &report);
+  } else {
+    graph = posegraph::read_graph(path, format, {}, &report);
   }
-  PoseGraph graph = posegraph::read_graph(path, format, {}, &report);
   summary.set("input", path);
   summary.set("format", posegraph::to_string(report.format));
   summary.set("dimension", graph.planar() ? 2 : 3);
@@ -66,9 +74,15 @@ PoseGraph read_input_graph(const std::string& path, std::optional<GraphFormat> f
   return graph;
 }
 
+// Errors the library raises without knowing the file (an unconstrained pose) get the input's name.
+[[noreturn]] void rethrow_naming(const core::InputError& e, const std::string& input) {
+  if (!e.file().empty()) throw e;
+  throw core::InputError(input, e.offset(), e.detail(), e.record());
+}
+
 GraphFormat output_format(const std::string& output, std::optional<GraphFormat> given, GraphFormat input) {
   if (given) return *given;
-  if (output == "-") return input;
+  if (output == "-" || output == "/dev/null") return input;
   const std::string ext = std::filesystem::path(output).extension().string();
   if (ext == ".g2o") return GraphFormat::kG2o;
   if (ext == ".graph" || ext == ".toro") return GraphFormat::kToro;
@@ -309,7 +323,25 @@ core::ExitCode run_solve(core::Invocation& inv) {
     io.method = init == "chordal"         ? posegraph::InitializationOptions::Method::kChordal
                 : init == "spanning_tree" ? posegraph::InitializationOptions::Method::kSpanningTree
                                           : posegraph::InitializationOptions::Method::kOdometry;
-    const auto ir = posegraph::initialize(graph, io);
+    // GNC alone starts from the trusted edges only: a relaxation over every edge would be pulled by the very
+    // loop closures GNC is to reject. With PCM first, the kept closures are consistent and take part.
+    posegraph::InitializationReport ir;
+    if (outliers == "gnc") {
+      PoseGraph trusted = graph;
+      trusted.edges.clear();
+      for (const auto& e : graph.edges)
+        if (e.kind == posegraph::EdgeKind::kOdometry) trusted.edges.push_back(e);
+      ir = posegraph::initialize(trusted, io);
+      if (ir.unreached > 0) {
+        ir = posegraph::initialize(graph, io);  // odometry alone does not reach every pose
+      } else {
+        for (std::size_t i = 0; i < graph.poses().size(); ++i) graph.poses()[i] = trusted.poses()[i];
+        graph.landmarks() = trusted.landmarks();
+      }
+      summary.set("init_edges", ir.unreached > 0 ? "all" : "odometry");
+    } else {
+      ir = posegraph::initialize(graph, io);
+    }
     summary.set("init", ir.method);
     summary.set("init_seconds", ir.seconds);
     objectives["initialised"] = objective_json(posegraph::sesync_objective(graph), posegraph::chi2(graph));
@@ -317,8 +349,25 @@ core::ExitCode run_solve(core::Invocation& inv) {
     summary.set("init", "none");
   }
 
-  const slam::SolveReport report = slam::optimize(graph, options);
-  objectives["solution"] = objective_json(posegraph::sesync_objective(graph), posegraph::chi2(graph));
+  slam::SolveReport report;
+  try {
+    report = slam::optimize(graph, options);
+  } catch (const core::InputError& e) {
+    rethrow_naming(e, inv.inputs.front());
+  }
+  {
+    // The yardstick over the loop closures kept: GNC's rejected ones are not part of the solution (PCM's
+    // were already removed from the graph).
+    PoseGraph scored = graph;
+    if (!report.rejected_loop_closures.empty()) {
+      const std::set<std::size_t> drop(report.rejected_loop_closures.begin(),
+                                       report.rejected_loop_closures.end());
+      scored.edges.clear();
+      for (std::size_t i = 0; i < graph.edges.size(); ++i)
+        if (!drop.count(i)) scored.edges.push_back(graph.edges[i]);
+    }
+    objectives["solution"] = objective_json(posegraph::sesync_objective(scored), posegraph::chi2(scored));
+  }
   summary.set("solver_seconds", report.seconds);
   summary.set("iterations", report.iterations);
   summary.set("converged", report.converged);
@@ -400,11 +449,11 @@ core::ExitCode run_evaluate(core::Invocation& inv) {
   }
   const auto f = posegraph::sesync_objective(graph);
   summary.set("objective", objective_json(f, posegraph::chi2(graph)));
-  if (!inv.quiet && !inv.json) {
+  if (!inv.json) {
     std::cout << std::setprecision(10) << "sesync_F " << f.total << "\nsesync_rotation " << f.rotation
               << "\nsesync_translation " << f.translation << "\nchi2 " << posegraph::chi2(graph) << "\n";
   }
-  return core::report(inv, summary, /*data_on_stdout=*/true);
+  return core::report(inv, summary, /*data_on_stdout=*/!inv.json);
 }
 
 // ------------------------------------------------------------------ convert
@@ -435,15 +484,190 @@ core::ExitCode run_convert(core::Invocation& inv) {
   return core::report(inv, summary, /*data_on_stdout=*/inv.output == "-");
 }
 
+// ------------------------------------------------------------------ mission
+
+core::ToolSpec mission_spec() {
+  core::ToolSpec s;
+  s.name = "slam-batch mission";
+  s.purpose =
+      "the vehicle's trajectory from a mission's navigation: dead reckoning fused with depth, attitude "
+      "and absolute fixes in a pose graph";
+  s.usage = "[options] MISSION.auv -o OUT.auv";
+  s.details =
+      "Integrates the DVL velocities with the attitude (dead reckoning), cuts keyframes every "
+      "--keyframe-distance metres or --keyframe-interval seconds, and adds an odometry edge between "
+      "consecutive "
+      "keyframes, a depth and a roll/pitch factor at each, and a position factor for each GNSS, USBL or LBL "
+      "fix "
+      "(docs/slam/missions.md). The solved keyframes go out as auvkit.NavState on /nav/pose (sensor slam), "
+      "the "
+      "dead reckoning on /nav/dead_reckoning, after every message of the input (those two topics excepted).";
+  s.examples = {"slam-batch mission survey.auv -o survey-slam.auv --tum slam.tum",
+                "slam-batch mission survey.auv -o out.auv && auv-eval trajectory out.auv --topic /nav/pose"};
+  s.min_inputs = 1;
+  s.max_inputs = 1;
+  auto& t = s.options;
+  add_writer_options(t);
+  const posegraph::MissionGraphOptions d;
+  auto num = [&](const char* key, const char* flag, double value, const char* help, const char* unit) {
+    std::ostringstream v;
+    v << value;
+    t.add({.key = key,
+           .flag = flag,
+           .type = OptionType::kDouble,
+           .default_value = v.str(),
+           .help = help,
+           .unit = unit,
+           .min = 0.0});
+  };
+  num("keyframe_distance", "keyframe-distance", d.keyframe_distance_m, "a keyframe after this much travel",
+      "m");
+  num("keyframe_interval", "keyframe-interval", d.keyframe_max_interval_s, "a keyframe at least this often",
+      "s");
+  num("dvl_sigma", "dvl-sigma", d.dvl_sigma_mps, "DVL velocity noise per axis, for samples that state none",
+      "m/s");
+  num("heading_random_walk", "heading-random-walk", d.heading_random_walk_rad_per_sqrt_s,
+      "heading random walk added to the odometry's rotation noise", "rad/sqrt(s)");
+  t.add({.key = "no_fixes",
+         .flag = "no-fixes",
+         .type = OptionType::kBool,
+         .default_value = "false",
+         .help = "leave the GNSS/USBL/LBL fixes out (dead reckoning with depth and attitude only)"});
+  t.add({.key = "max_iterations",
+         .flag = "max-iterations",
+         .type = OptionType::kInt,
+         .default_value = "200",
+         .help = "Levenberg-Marquardt iterations at most",
+         .min = 1});
+  t.add({.key = "covariances",
+         .flag = "covariances",
+         .type = OptionType::kBool,
+         .default_value = "false",
+         .help = "write each keyframe's marginal covariance into /nav/pose's pose_covariance"});
+  t.add({.key = "tum",
+         .flag = "tum",
+         .type = OptionType::kString,
+         .help = "also write the keyframes as TUM text"});
+  return s;
+}
+
+NavState nav_state(uint64_t stamp_ns, const geo::Pose3& T, const char* sensor) {
+  NavState m;
+  m.set_stamp_ns(stamp_ns);
+  m.set_frame_id("world");
+  m.set_sensor(sensor);
+  m.set_child_frame_id("body");
+  m.mutable_position_m()->set_x(T.p_m.x());
+  m.mutable_position_m()->set_y(T.p_m.y());
+  m.mutable_position_m()->set_z(T.p_m.z());
+  m.mutable_orientation()->set_x(T.q.x());
+  m.mutable_orientation()->set_y(T.q.y());
+  m.mutable_orientation()->set_z(T.q.z());
+  m.mutable_orientation()->set_w(T.q.w());
+  return m;
+}
+
+core::ExitCode run_mission(core::Invocation& inv) {
+  core::RunSummary summary(inv.tool);
+  const std::string path = inv.inputs.front();
+  if (path == "-") throw core::UsageError("slam-batch mission reads its input twice: give a file, not -");
+  std::string notes;
+  const posegraph::MissionInputs inputs = read_mission_inputs(path, &notes);
+  summary.set("input", path);
+  summary.set("dvl_samples", inputs.dvl.size());
+  summary.set("attitude_samples", inputs.attitude.size());
+  summary.set("depth_samples", inputs.depth.size());
+  summary.set("fixes", inputs.fixes.size());
+  if (!notes.empty() && !inv.quiet) std::cerr << inv.tool << ": " << notes << "\n";
+
+  posegraph::MissionGraphOptions mo;
+  mo.keyframe_distance_m = inv.options.get_double("keyframe_distance");
+  mo.keyframe_max_interval_s = inv.options.get_double("keyframe_interval");
+  mo.dvl_sigma_mps = inv.options.get_double("dvl_sigma");
+  mo.heading_random_walk_rad_per_sqrt_s = inv.options.get_double("heading_random_walk");
+  mo.use_fixes = !inv.options.get_bool("no_fixes");
+  if (auto e = mo.check()) throw core::UsageError(*e);
+  posegraph::MissionGraph mission;
+  try {
+    mission = posegraph::build_mission_graph(inputs, mo);
+  } catch (const core::InputError& e) {
+    rethrow_naming(e, path);
+  }
+  summary.set("keyframes", mission.keyframes);
+  summary.set("fixes_used", mission.fixes_used);
+  summary.set("fixes_skipped", mission.fixes_skipped);
+
+  slam::SolverOptions so;
+  so.max_iterations = static_cast<int>(inv.options.get_int("max_iterations"));
+  so.covariances = inv.options.get_bool("covariances");
+  slam::SolveReport report;
+  try {
+    report = slam::optimize(mission.graph, so);
+  } catch (const core::InputError& e) {
+    rethrow_naming(e, path);
+  }
+  summary.set("solver_seconds", report.seconds);
+  summary.set("iterations", report.iterations);
+  summary.set("converged", report.converged);
+  summary.set("initial_cost", report.initial_cost);
+  summary.set("final_cost", report.final_cost);
+
+  // The input passes through, then the two trajectories; an earlier run's are replaced.
+  const std::string pose_topic = "/nav/pose";
+  const std::string dr_topic = "/nav/dead_reckoning";
+  LogOutput out(inv, writer_options(inv.options));
+  {
+    LogInput in(path);
+    FilteredReader reader(in, {}, /*use_index=*/true,
+                          {[&](const log::Metadata& m) { out.pass_metadata(m); },
+                           [&](auto name, auto type, auto lt, auto ct, auto data) {
+                             out.pass_attachment(name, type, lt, ct, data);
+                           }});
+    log::MessageView m;
+    while (reader.next(m)) {
+      if (m.channel && (m.channel->topic == pose_topic || m.channel->topic == dr_topic)) continue;
+      out.write(m);
+    }
+    out.add_input(reader.input_digest());
+  }
+  msg::ProtoWriter writer(out.writer());
+  const uint16_t pose_channel = writer.channel<NavState>(pose_topic);
+  const uint16_t dr_channel = writer.channel<NavState>(dr_topic);
+  const auto& poses = mission.graph.poses();
+  for (std::size_t i = 0; i < poses.size(); ++i) {
+    const uint64_t stamp = poses[i].stamp_ns.value_or(0);
+    NavState m = nav_state(stamp, poses[i].T_world_body, "slam");
+    if (i < report.pose_covariances.size()) {
+      const Eigen::MatrixXd& c = report.pose_covariances[i].covariance;
+      for (Eigen::Index r = 0; r < c.rows(); ++r)
+        for (Eigen::Index k = 0; k < c.cols(); ++k) m.add_pose_covariance(c(r, k));
+    }
+    writer.write(pose_channel, stamp, stamp, m);
+  }
+  for (const auto& [stamp, T] : mission.dead_reckoning) {
+    writer.write(dr_channel, stamp, stamp, nav_state(stamp, T, "dead_reckoning"));
+  }
+  if (inv.options.has("tum"))
+    posegraph::write_tum(mission.graph, std::filesystem::path(inv.options.get_string("tum")));
+  summary.set("poses_written", poses.size());
+  summary.set("dead_reckoning_written", mission.dead_reckoning.size());
+  out.finish(summary);
+  return core::report(inv, summary, /*data_on_stdout=*/inv.output == "-");
+}
+
 }  // namespace
 
 std::vector<core::Subcommand> slam_batch_subcommands() {
-  return {{solve_spec(), run_solve}, {evaluate_spec(), run_evaluate}, {convert_spec(), run_convert}};
+  return {{solve_spec(), run_solve},
+          {evaluate_spec(), run_evaluate},
+          {convert_spec(), run_convert},
+          {mission_spec(), run_mission}};
 }
 
 int slam_batch_main(int argc, char** argv) {
-  return core::run_subcommands("slam-batch", "pose-graph SLAM: solve, evaluate and convert pose graphs",
-                               slam_batch_subcommands(), argc, argv);
+  return core::run_subcommands(
+      "slam-batch", "pose-graph SLAM: solve, evaluate and convert pose graphs; fuse a mission's navigation",
+      slam_batch_subcommands(), argc, argv);
 }
 
 }  // namespace auvkit::tools

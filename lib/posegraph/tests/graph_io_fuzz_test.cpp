@@ -24,30 +24,11 @@ void run(char format, const std::string& file) {
   LLVMFuzzerTestOneInput(reinterpret_cast<const uint8_t*>(input.data()), input.size());
 }
 
+// Characters the format is made of: what a damaged file is likely to hold (the NUL is meant).
+constexpr std::string_view kInsertable{"\n\r \t#-+9.0e\0", sizeof "\n\r \t#-+9.0e\0" - 1};
+
 std::string mutate(std::string v, std::mt19937& rng) {
-  if (v.empty()) return v;
-  auto pick = [&](std::size_t n) { return static_cast<std::size_t>(rng() % n); };
-  switch (rng() % 4) {
-    case 0:  // flip a few bytes
-      for (int i = 0, n = 1 + static_cast<int>(pick(8)); i < n; ++i)
-        v[pick(v.size())] = static_cast<char>(rng());
-      break;
-    case 1:  // truncate
-      v.resize(pick(v.size()));
-      break;
-    case 2: {  // insert digits, signs, separators, '#', NUL
-      static const char kChars[] = "\n\r \t#-+9.0e\0";
-      const std::size_t at = pick(v.size());
-      for (int i = 0, n = 1 + static_cast<int>(pick(16)); i < n; ++i)
-        v.insert(v.begin() + static_cast<long>(at), kChars[pick(sizeof kChars)]);
-      break;
-    }
-    default: {  // delete a range
-      const std::size_t at = pick(v.size());
-      v.erase(at, std::min(v.size() - at, 1 + pick(32)));
-    }
-  }
-  return v;
+  return testing::mutate_text(std::move(v), rng, kInsertable);
 }
 
 std::vector<std::pair<char, std::string>> seeds() {

@@ -171,16 +171,6 @@ TEST(Pcm, BadOptionsNameFieldValueAndRule) {
   EXPECT_EQ(*o.check(), "pcm.threshold = -1.000000, must be > 0");
 }
 
-TEST(Pcm, ChiSquareQuantileMatchesTables) {
-  // Standard chi-square tables (e.g. NIST/SEMATECH e-Handbook 1.3.6.7.4).
-  EXPECT_NEAR(chi_square_quantile(0.95, 1), 3.841, 1e-3);
-  EXPECT_NEAR(chi_square_quantile(0.95, 3), 7.815, 1e-3);
-  EXPECT_NEAR(chi_square_quantile(0.99, 3), 11.345, 1e-3);
-  EXPECT_NEAR(chi_square_quantile(0.99, 6), 16.812, 1e-3);
-  EXPECT_NEAR(chi_square_quantile(0.999, 6), 22.458, 1e-3);
-  EXPECT_THROW(chi_square_quantile(1.0, 3), core::UsageError);
-}
-
 TEST(Pcm, Se3ExpAndLogAreInverse) {
   std::mt19937_64 rng(5);
   std::normal_distribution<double> normal;

@@ -1,0 +1,334 @@
+#include "posegraph/mission_graph.h"
+
+#include <Eigen/Cholesky>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <sstream>
+
+#include "core/error.h"
+#include "geo/rotation.h"
+
+namespace auvkit::posegraph {
+namespace {
+
+constexpr const char* kStage = "mission graph: ";
+
+// b - a in seconds. The difference is taken in integers: a stamp near 1.8e18 ns as a double is only
+// good to 256 ns.
+double seconds_between(std::uint64_t a_ns, std::uint64_t b_ns) {
+  return b_ns >= a_ns ? static_cast<double>(b_ns - a_ns) * 1e-9 : -static_cast<double>(a_ns - b_ns) * 1e-9;
+}
+
+template <class Sample>
+std::vector<Sample> sorted_copy(const std::vector<Sample>& in) {
+  std::vector<Sample> out = in;
+  std::stable_sort(out.begin(), out.end(),
+                   [](const Sample& a, const Sample& b) { return a.stamp_ns < b.stamp_ns; });
+  return out;
+}
+
+// Index of the sample nearest t, or nullopt when none is within max_offset_s.
+template <class Sample>
+std::optional<std::size_t> nearest(const std::vector<Sample>& samples, std::uint64_t t, double max_offset_s) {
+  if (samples.empty()) return std::nullopt;
+  auto it = std::lower_bound(samples.begin(), samples.end(), t,
+                             [](const Sample& s, std::uint64_t v) { return s.stamp_ns < v; });
+  std::size_t best =
+      it == samples.end() ? samples.size() - 1 : static_cast<std::size_t>(it - samples.begin());
+  if (it != samples.begin() && it != samples.end()) {
+    const std::size_t before = best - 1;
+    if (std::abs(seconds_between(samples[before].stamp_ns, t)) <=
+        std::abs(seconds_between(samples[best].stamp_ns, t)))
+      best = before;
+  }
+  if (std::abs(seconds_between(samples[best].stamp_ns, t)) > max_offset_s) return std::nullopt;
+  return best;
+}
+
+// Depth at t: linear between the bracketing samples when they are close enough, else the nearest.
+std::optional<double> depth_at(const std::vector<DepthSample>& depth, std::uint64_t t, double max_offset_s) {
+  auto it = std::lower_bound(depth.begin(), depth.end(), t,
+                             [](const DepthSample& s, std::uint64_t v) { return s.stamp_ns < v; });
+  if (it != depth.end() && it != depth.begin()) {
+    const auto& a = *(it - 1);
+    const auto& b = *it;
+    const double span = seconds_between(a.stamp_ns, b.stamp_ns);
+    if (span <= 2 * max_offset_s && span > 0) {
+      const double s = seconds_between(a.stamp_ns, t) / span;
+      return (1 - s) * a.depth_m + s * b.depth_m;
+    }
+  }
+  const auto k = nearest(depth, t, max_offset_s);
+  if (!k) return std::nullopt;
+  return depth[*k].depth_m;
+}
+
+struct AttitudeSigmas {
+  double roll = 0, pitch = 0, heading = 0;
+};
+
+}  // namespace
+
+std::optional<std::string> MissionGraphOptions::check() const {
+  auto positive = [](double v) { return std::isfinite(v) && v > 0; };
+  auto fmt = [](const char* name, double v, const char* rule) {
+    std::ostringstream s;
+    s << "mission." << name << " = " << v << ", must be " << rule;
+    return s.str();
+  };
+  if (!positive(keyframe_distance_m)) return fmt("keyframe_distance_m", keyframe_distance_m, "> 0");
+  if (!positive(keyframe_max_interval_s))
+    return fmt("keyframe_max_interval_s", keyframe_max_interval_s, "> 0");
+  if (!positive(dvl_sigma_mps)) return fmt("dvl_sigma_mps", dvl_sigma_mps, "> 0");
+  if (!std::isfinite(heading_random_walk_rad_per_sqrt_s) || heading_random_walk_rad_per_sqrt_s < 0)
+    return fmt("heading_random_walk_rad_per_sqrt_s", heading_random_walk_rad_per_sqrt_s, ">= 0");
+  if (!positive(attitude_sigma_floor_rad))
+    return fmt("attitude_sigma_floor_rad", attitude_sigma_floor_rad, "> 0");
+  if (!positive(depth_sigma_m)) return fmt("depth_sigma_m", depth_sigma_m, "> 0");
+  if (!positive(fix_default_sigma_m)) return fmt("fix_default_sigma_m", fix_default_sigma_m, "> 0");
+  if (!std::isfinite(fix_max_time_offset_s) || fix_max_time_offset_s < 0)
+    return fmt("fix_max_time_offset_s", fix_max_time_offset_s, ">= 0");
+  if (!std::isfinite(sample_max_time_offset_s) || sample_max_time_offset_s < 0)
+    return fmt("sample_max_time_offset_s", sample_max_time_offset_s, ">= 0");
+  return std::nullopt;
+}
+
+Eigen::Quaterniond attitude_at(const std::vector<AttitudeSample>& attitude, std::uint64_t t) {
+  auto q_of = [](const AttitudeSample& a) {
+    return geo::from_roll_pitch_yaw(a.roll_rad, a.pitch_rad, a.heading_rad);
+  };
+  auto it = std::lower_bound(attitude.begin(), attitude.end(), t,
+                             [](const AttitudeSample& s, std::uint64_t v) { return s.stamp_ns < v; });
+  if (it == attitude.end()) return q_of(attitude.back());
+  if (it == attitude.begin() || it->stamp_ns == t) return q_of(*it);
+  const auto& a = *(it - 1);
+  const double s = seconds_between(a.stamp_ns, t) / seconds_between(a.stamp_ns, it->stamp_ns);
+  return q_of(a).slerp(s, q_of(*it)).normalized();  // Eigen's slerp takes the shorter arc
+}
+
+MissionGraph build_mission_graph(const MissionInputs& in, const MissionGraphOptions& o) {
+  if (auto e = o.check()) throw core::UsageError(kStage + *e);
+  if (in.dvl.empty()) throw core::InputError("mission", std::nullopt, std::string(kStage) + "no DVL samples");
+  if (in.attitude.empty())
+    throw core::InputError("mission", std::nullopt, std::string(kStage) + "no attitude samples");
+  const auto dvl = sorted_copy(in.dvl);
+  const auto att = sorted_copy(in.attitude);
+  const auto depth = sorted_copy(in.depth);
+  const auto fixes = sorted_copy(in.fixes);
+  const std::size_t n = dvl.size();
+
+  MissionGraph out;
+
+  // ---------------------------------------------------------------- dead reckoning at every DVL sample
+  //   p_k = p_{k-1} + (R_{k-1} v_{k-1} + R_k v_k) / 2 dt     (trapezoid; R from the slerped AHRS)
+  // A sample without bottom lock moves nothing; the next valid one covers the gap alone (R_k v_k dt).
+  // cum_var[k]: the integrated white velocity noise, sum sigma_v^2 dt^2, per axis (m^2).
+  Eigen::Vector3d p = Eigen::Vector3d::Zero();
+  {
+    const FixSample* start = nullptr;
+    for (const auto& f : fixes)
+      if (seconds_between(dvl.front().stamp_ns, f.stamp_ns) <= o.fix_max_time_offset_s) start = &f;
+    if (start) {
+      p = start->p_world_m;
+      out.dead_reckoning_started_at_fix = true;
+      if (!start->has_depth)
+        p.z() = depth_at(depth, dvl.front().stamp_ns, o.sample_max_time_offset_s).value_or(0.0);
+    }
+  }
+  std::vector<double> cum_dist(n, 0.0), cum_var(n, 0.0);
+  std::vector<Eigen::Vector3d> v_world(n, Eigen::Vector3d::Zero());
+  std::vector<bool> depth_in_dr(n, false);
+  out.dead_reckoning.reserve(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    const Eigen::Quaterniond q = attitude_at(att, dvl[k].stamp_ns);
+    const double sigma = dvl[k].sigma_mps > 0 ? dvl[k].sigma_mps : o.dvl_sigma_mps;
+    if (dvl[k].valid) v_world[k] = q * dvl[k].v_body_mps;
+    if (k > 0) {
+      cum_dist[k] = cum_dist[k - 1];
+      cum_var[k] = cum_var[k - 1];
+      if (dvl[k].valid) {
+        const double dt = seconds_between(dvl[k - 1].stamp_ns, dvl[k].stamp_ns);
+        const Eigen::Vector3d step = dvl[k - 1].valid
+                                         ? Eigen::Vector3d(0.5 * (v_world[k - 1] + v_world[k]) * dt)
+                                         : Eigen::Vector3d(v_world[k] * dt);
+        if (o.dr_depth_from_sensor)
+          p.head<2>() += step.head<2>();
+        else
+          p += step;
+        cum_dist[k] += step.norm();
+        cum_var[k] += sigma * sigma * dt * dt;
+      }
+    }
+    if (o.dr_depth_from_sensor) {
+      if (auto z = depth_at(depth, dvl[k].stamp_ns, o.sample_max_time_offset_s)) {
+        p.z() = *z;
+        depth_in_dr[k] = true;
+      }
+    }
+    geo::Pose3 T;
+    T.q = q;
+    T.p_m = p;
+    out.dead_reckoning.emplace_back(dvl[k].stamp_ns, T);
+  }
+
+  // ---------------------------------------------------------------- keyframes
+  // Forced at the first and last samples and at the DVL sample nearest each usable fix (so a fix binds
+  // a keyframe within half a DVL period); otherwise every keyframe_distance_m or keyframe_max_interval_s.
+  std::vector<bool> forced(n, false);
+  forced.front() = forced.back() = true;
+  std::vector<std::optional<std::size_t>> fix_sample(fixes.size());
+  if (o.use_fixes) {
+    for (std::size_t i = 0; i < fixes.size(); ++i) {
+      fix_sample[i] = nearest(dvl, fixes[i].stamp_ns, o.fix_max_time_offset_s);
+      if (fix_sample[i])
+        forced[*fix_sample[i]] = true;
+      else
+        ++out.fixes_skipped;
+    }
+  }
+  std::vector<std::size_t> kf;  // DVL sample index of each keyframe; the keyframe's key is its position
+  std::vector<Key> key_of(n, -1);
+  for (std::size_t k = 0; k < n; ++k) {
+    const bool due = !kf.empty() &&
+                     (cum_dist[k] - cum_dist[kf.back()] >= o.keyframe_distance_m ||
+                      seconds_between(dvl[kf.back()].stamp_ns, dvl[k].stamp_ns) >= o.keyframe_max_interval_s);
+    if (forced[k] || due) {
+      key_of[k] = static_cast<Key>(kf.size());
+      kf.push_back(k);
+    }
+  }
+  out.keyframes = kf.size();
+  const std::size_t fixes_to_use = o.use_fixes ? fixes.size() - out.fixes_skipped : 0;
+
+  auto sigmas_at = [&](std::size_t k) {
+    AttitudeSigmas s{o.attitude_sigma_floor_rad, o.attitude_sigma_floor_rad, o.attitude_sigma_floor_rad};
+    // The nearest sample's sigmas; none within the window keeps the floor (the attitude was extrapolated).
+    if (auto a = nearest(att, dvl[k].stamp_ns, std::numeric_limits<double>::infinity())) {
+      const auto& x = att[*a];
+      if (x.roll_sigma_rad > 0) s.roll = x.roll_sigma_rad;
+      if (x.pitch_sigma_rad > 0) s.pitch = x.pitch_sigma_rad;
+      if (x.heading_sigma_rad > 0) s.heading = x.heading_sigma_rad;
+    }
+    return s;
+  };
+  auto depth_sigma_at = [&](std::size_t k) {
+    auto d = nearest(depth, dvl[k].stamp_ns, o.sample_max_time_offset_s);
+    return d && depth[*d].sigma_m > 0 ? depth[*d].sigma_m : o.depth_sigma_m;
+  };
+
+  PoseGraph& g = out.graph;
+  for (std::size_t i = 0; i < kf.size(); ++i) {
+    PoseVertex v;
+    v.id = static_cast<Key>(i);
+    v.T_world_body = out.dead_reckoning[kf[i]].second;
+    v.stamp_ns = dvl[kf[i]].stamp_ns;
+    v.fixed = i == 0 && fixes_to_use == 0;  // with fixes, they hold the gauge
+    g.add_pose(v);
+  }
+
+  // ---------------------------------------------------------------- odometry edges
+  // Covariance of T_a_b (block diagonal, tangent order x y z rx ry rz, in a's body axes):
+  //   translation  sigma_v^2 sum dt^2 I                                (integrated DVL white noise)
+  //              + (|d| sigma_h)^2 n n^T,  n = across track in a's x-y plane   (heading error's lever)
+  //              + (sigma_depth_a^2 + sigma_depth_b^2) e_z e_z^T        (when z came from the depth sensor)
+  //   rotation     diag(sr_a^2 + sr_b^2, sp_a^2 + sp_b^2, sh_a^2 + sh_b^2) + w^2 T I
+  // where sigma_h^2 = sh_a^2 + sh_b^2 + w^2 T: the relative rotation of two absolute AHRS readings plus
+  // the random walk w over the interval T. Conservative: a sensor that reports bias + noise in its sigma
+  // (auv-sim does) has a bias that cancels in the difference.
+  const double w2 = o.heading_random_walk_rad_per_sqrt_s * o.heading_random_walk_rad_per_sqrt_s;
+  for (std::size_t i = 0; i + 1 < kf.size(); ++i) {
+    const std::size_t a = kf[i], b = kf[i + 1];
+    const auto& Ta = out.dead_reckoning[a].second;
+    const auto& Tb = out.dead_reckoning[b].second;
+    const geo::Pose3 T_ab = geo::relative(Ta, Tb);
+    const double T = seconds_between(dvl[a].stamp_ns, dvl[b].stamp_ns);
+    const AttitudeSigmas sa = sigmas_at(a), sb = sigmas_at(b);
+    const double var_h = sa.heading * sa.heading + sb.heading * sb.heading + w2 * T;
+
+    Eigen::Matrix<double, 6, 6> cov = Eigen::Matrix<double, 6, 6>::Zero();
+    const double var_v = std::max(cum_var[b] - cum_var[a], 1e-12);  // > 0 keeps it positive definite
+    cov.topLeftCorner<3, 3>() = var_v * Eigen::Matrix3d::Identity();
+    const Eigen::Vector3d d = T_ab.p_m;
+    const double d_xy = d.head<2>().norm();
+    if (d_xy > 1e-9) {
+      const Eigen::Vector3d across(-d.y() / d_xy, d.x() / d_xy, 0.0);
+      cov.topLeftCorner<3, 3>() += d.squaredNorm() * var_h * across * across.transpose();
+    }
+    if (depth_in_dr[a] && depth_in_dr[b]) {
+      const double s_a = depth_sigma_at(a), s_b = depth_sigma_at(b);
+      cov(2, 2) += s_a * s_a + s_b * s_b;
+    }
+    cov(3, 3) = sa.roll * sa.roll + sb.roll * sb.roll + w2 * T;
+    cov(4, 4) = sa.pitch * sa.pitch + sb.pitch * sb.pitch + w2 * T;
+    cov(5, 5) = var_h;
+
+    RelativePoseEdge e;
+    e.from = static_cast<Key>(i);
+    e.to = static_cast<Key>(i + 1);
+    e.T_from_to = T_ab;
+    e.information = cov.inverse();
+    e.kind = EdgeKind::kOdometry;
+    e.source.file = "mission odometry " + std::to_string(i) + "->" + std::to_string(i + 1);
+    g.edges.push_back(std::move(e));
+  }
+
+  // ---------------------------------------------------------------- absolute factors per keyframe
+  for (std::size_t i = 0; i < kf.size(); ++i) {
+    const std::size_t k = kf[i];
+    if (o.use_depth) {
+      if (auto d = nearest(depth, dvl[k].stamp_ns, o.sample_max_time_offset_s)) {
+        DepthFactor f;
+        f.id = static_cast<Key>(i);
+        f.depth_m = depth[*d].depth_m;
+        f.sigma_m = depth[*d].sigma_m > 0 ? depth[*d].sigma_m : o.depth_sigma_m;
+        f.source.file = "mission depth " + std::to_string(i);
+        g.depths.push_back(f);
+      }
+    }
+    if (o.use_attitude && nearest(att, dvl[k].stamp_ns, o.sample_max_time_offset_s)) {
+      // Roll and pitch of the slerped attitude at the keyframe's stamp (the DR rotation), with the
+      // nearest sample's sigmas.
+      const auto rpy = geo::roll_pitch_yaw(out.dead_reckoning[k].second.q);
+      const AttitudeSigmas s = sigmas_at(k);
+      RollPitchFactor f;
+      f.id = static_cast<Key>(i);
+      f.roll_rad = rpy.roll_rad;
+      f.pitch_rad = rpy.pitch_rad;
+      f.information = Eigen::Vector2d(1.0 / (s.roll * s.roll), 1.0 / (s.pitch * s.pitch)).asDiagonal();
+      f.source.file = "mission attitude " + std::to_string(i);
+      g.roll_pitch.push_back(f);
+    }
+  }
+
+  // ---------------------------------------------------------------- fixes
+  // The fix moves to the keyframe's stamp along the DR velocity: p + v_world (t_keyframe - t_fix).
+  for (std::size_t i = 0; o.use_fixes && i < fixes.size(); ++i) {
+    if (!fix_sample[i]) continue;
+    const std::size_t k = *fix_sample[i];
+    const FixSample& fx = fixes[i];
+    PositionFactor f;
+    f.id = key_of[k];
+    f.p_world_m = fx.p_world_m + v_world[k] * seconds_between(fx.stamp_ns, dvl[k].stamp_ns);
+    f.horizontal_only = !fx.has_depth;
+    Eigen::Matrix3d cov = fx.covariance;
+    if (f.horizontal_only) {
+      // Only the horizontal block matters; keep z well conditioned whatever the source wrote there.
+      cov.row(2).setZero();
+      cov.col(2).setZero();
+      cov(2, 2) = 1.0;
+    }
+    Eigen::LLT<Eigen::Matrix3d> llt(cov);
+    if (!cov.allFinite() || llt.info() != Eigen::Success || cov.diagonal().minCoeff() <= 0) {
+      cov = o.fix_default_sigma_m * o.fix_default_sigma_m * Eigen::Matrix3d::Identity();
+      ++out.fixes_default_covariance;
+    }
+    f.information = cov.inverse();
+    f.source.file = "mission fix " + std::to_string(i) + " (" + fx.source + ")";
+    g.positions.push_back(f);
+    ++out.fixes_used;
+  }
+  return out;
+}
+
+}  // namespace auvkit::posegraph

@@ -1,0 +1,120 @@
+// A pose graph from a mission's navigation sensors (docs/slam/missions.md): DVL dead reckoning with the
+// AHRS attitude gives keyframes and odometry edges; the pressure depth, the AHRS roll and pitch and the
+// absolute fixes (USBL, LBL, GNSS) give absolute factors. Plain structs in, PoseGraph out: no protobuf
+// (lib/tools/mission_inputs.h reads the structs from an .auv).
+//
+// Frames (docs/frames.md): world = local NED at the mission origin, body = forward-starboard-down. Every
+// sample below is already of the body origin, in body axes (DVL) or world axes (fixes): the reader
+// applies the sensors' mountings.
+#pragma once
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <cstddef>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "geo/pose.h"
+#include "posegraph/graph.h"
+
+namespace auvkit::posegraph {
+
+// Velocity over ground of the body origin, in body axes (the DVL's rotation and lever arm removed).
+struct DvlSample {
+  std::uint64_t stamp_ns = 0;
+  Eigen::Vector3d v_body_mps = Eigen::Vector3d::Zero();
+  bool valid = false;      // bottom lock (false: no velocity; the sample is not integrated)
+  double sigma_mps = 0.0;  // one-sigma per axis; <= 0: MissionGraphOptions::dvl_sigma_mps
+};
+
+// R_world_body = Rz(heading) Ry(pitch) Rx(roll), with the sensor's stated one-sigma uncertainties.
+struct AttitudeSample {
+  std::uint64_t stamp_ns = 0;
+  double roll_rad = 0.0;
+  double pitch_rad = 0.0;
+  double heading_rad = 0.0;
+  double roll_sigma_rad = 0.0;  // <= 0: MissionGraphOptions::attitude_sigma_floor_rad
+  double pitch_sigma_rad = 0.0;
+  double heading_sigma_rad = 0.0;
+};
+
+// Depth (world z, down positive) of the body origin: the sensor's lever arm already applied.
+struct DepthSample {
+  std::uint64_t stamp_ns = 0;
+  double depth_m = 0.0;
+  double sigma_m = 0.0;  // <= 0: MissionGraphOptions::depth_sigma_m
+};
+
+// Absolute position of the body origin in world NED.
+struct FixSample {
+  std::uint64_t stamp_ns = 0;
+  Eigen::Vector3d p_world_m = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();  // m^2, world NED
+  bool has_depth = false;  // z is meaningful (USBL, LBL); false: horizontal only (GNSS)
+  std::string source;      // "usbl", "lbl", "gnss", "manual", ... (lower case)
+};
+
+// Each vector sorted by stamp (build_mission_graph sorts a copy otherwise).
+struct MissionInputs {
+  std::vector<DvlSample> dvl;
+  std::vector<AttitudeSample> attitude;
+  std::vector<DepthSample> depth;
+  std::vector<FixSample> fixes;
+};
+
+struct MissionGraphOptions {
+  // A new keyframe after this much travel since the last one, metres; default 5.
+  double keyframe_distance_m = 5.0;
+  // ... or after this long, seconds; default 10.
+  double keyframe_max_interval_s = 10.0;
+  // DVL velocity noise, m/s per axis, for samples that state none; default 0.01.
+  double dvl_sigma_mps = 0.01;
+  // Rotation noise of the odometry on top of the two AHRS readings' sigmas, rad/sqrt(s) per axis;
+  // default 1e-4 (0.0057 deg/sqrt(s)).
+  double heading_random_walk_rad_per_sqrt_s = 1e-4;
+  // Used for an attitude sigma the sensor states as 0, rad; default 1e-3.
+  double attitude_sigma_floor_rad = 1e-3;
+  // Used for a depth sample that states no sigma, metres; default 0.05.
+  double depth_sigma_m = 0.05;
+  // Used for a fix whose covariance is not positive definite, metres per axis; default 2.
+  double fix_default_sigma_m = 2.0;
+  // Dead reckoning takes z from the depth sensor (interpolated) instead of integrating the DVL's
+  // vertical velocity; default true.
+  bool dr_depth_from_sensor = true;
+  bool use_depth = true;     // a DepthFactor at each keyframe; default true
+  bool use_attitude = true;  // a RollPitchFactor at each keyframe; default true
+  bool use_fixes = true;     // a PositionFactor per fix; default true
+  // A fix further than this from every DVL sample (outside the DVL's span, in a gap) is skipped,
+  // seconds; default 0.5. Otherwise the DVL sample nearest the fix becomes a keyframe.
+  double fix_max_time_offset_s = 0.5;
+  // Depth and attitude samples further than this from a keyframe give no factor there, seconds;
+  // default 0.5.
+  double sample_max_time_offset_s = 0.5;
+
+  std::optional<std::string> check() const;
+};
+
+struct MissionGraph {
+  PoseGraph graph{Dimension::k3};
+  // T_world_body at every DVL sample, in time order: the initial values of the keyframes.
+  std::vector<std::pair<std::uint64_t, geo::Pose3>> dead_reckoning;
+  std::size_t keyframes = 0;
+  std::size_t fixes_used = 0;
+  std::size_t fixes_skipped = 0;               // no DVL sample within fix_max_time_offset_s
+  std::size_t fixes_default_covariance = 0;    // covariance replaced by fix_default_sigma_m
+  bool dead_reckoning_started_at_fix = false;  // else at the world origin
+};
+
+// Keys are 0..keyframes-1 in time order; vertex 0 is fixed only when no fix is used (the fixes give
+// the gauge otherwise). Throws core::UsageError for bad options, core::InputError (file "mission") when
+// there are no DVL or no attitude samples.
+MissionGraph build_mission_graph(const MissionInputs& inputs, const MissionGraphOptions& options = {});
+
+// R_world_body at t: slerp between the attitude samples bracketing t, the nearest one outside their
+// span. `attitude` sorted by stamp and not empty.
+Eigen::Quaterniond attitude_at(const std::vector<AttitudeSample>& attitude, std::uint64_t stamp_ns);
+
+}  // namespace auvkit::posegraph
