@@ -31,12 +31,23 @@ seed() {  # seed DIR PATTERN...
   done
 }
 
+seed_graphs() {  # fuzz_graph_io: the harness's first byte picks the reader (0 g2o, 1 TORO, 2 iSAM)
+  [ -d "$data/posegraph" ] || return 0
+  local f tag
+  while IFS= read -r -d '' f; do
+    case "$f" in *.g2o) tag='\000' ;; *.graph | *.toro) tag='\001' ;; *) tag='\002' ;; esac
+    { printf "$tag"; head -c 262144 "$f"; } >"$corpus/$(basename "$f")"
+  done < <(find "$data/posegraph" -type f \( -name '*.g2o' -o -name '*.graph' -o -name '*.toro' -o -name '*.txt' \) \
+             -size -400k -print0)
+}
+
 status=0
 for t in $targets; do
   corpus=$(mktemp -d)
   case "$t" in
     fuzz_mcap) seed "$data/mcap-conformance" '*.mcap' ;;
     fuzz_mesh_io) seed "$data/meshes" '*.ply' '*.obj' '*.stl' ;;
+    fuzz_graph_io) seed_graphs ;;
     fuzz_cascade_model) seed data-samples/models '*.txt' ;;
     fuzz_decode_xtf) seed "$data/real/xtf" '*' ;;
     fuzz_decode_gsf) seed "$data/real/gsf" '*' ;;

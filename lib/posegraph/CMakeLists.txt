@@ -21,13 +21,15 @@ if(AUVKIT_BUILD_TESTS)
     SOURCES fuzz/fuzz_graph_io.cpp tests/graph_io_fuzz_test.cpp tests/graph_io_test.cpp
       tests/trajectory_io_test.cpp
     DEPS auvkit::posegraph)
-  if(AUVKIT_FUZZ)
-    auvkit_add_fuzzer(fuzz_graph_io SOURCES fuzz/fuzz_graph_io.cpp DEPS auvkit::posegraph)
-  endif()
   auvkit_add_test(posegraph_init_tests
     SOURCES tests/initialization_test.cpp tests/objective_test.cpp
     DEPS auvkit::posegraph)
   auvkit_add_test(posegraph_pcm_tests
     SOURCES tests/max_clique_test.cpp tests/pcm_test.cpp
     DEPS auvkit::posegraph)
+endif()
+
+# The readers' libFuzzer target (scripts/fuzz.sh; the fuzz build has no tests).
+if(AUVKIT_FUZZ)
+  auvkit_add_fuzzer(fuzz_graph_io SOURCES fuzz/fuzz_graph_io.cpp DEPS auvkit::posegraph)
 endif()
