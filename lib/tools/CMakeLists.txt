@@ -72,7 +72,7 @@ endif()
 # slam-batch drives the Ceres back end (lib/slam): a heavy module of its own.
 if(TARGET auvkit::slam)
   auvkit_add_module(tools_slam KIND HEAVY
-    SOURCES mission_inputs.cpp slam_batch.cpp
+    SOURCES graph_message.cpp mission_inputs.cpp slam_batch.cpp
     DEPS auvkit::tools auvkit::msg auvkit::log auvkit::proto auvkit::geo auvkit::core auvkit::posegraph
          auvkit::slam)
 endif()

@@ -21,6 +21,7 @@
 #include "posegraph/pcm.h"
 #include "posegraph/trajectory_io.h"
 #include "slam/solver.h"
+#include "tools/graph_message.h"
 #include "tools/log_io.h"
 #include "tools/log_reader.h"
 #include "tools/mission_inputs.h"
@@ -501,7 +502,9 @@ core::ToolSpec mission_spec() {
       "fix "
       "(docs/slam/missions.md). The solved keyframes go out as auvkit.NavState on /nav/pose (sensor slam), "
       "the "
-      "dead reckoning on /nav/dead_reckoning, after every message of the input (those two topics excepted).";
+      "dead reckoning on /nav/dead_reckoning and the solved factor graph (auvkit.PoseGraph) on /slam/graph, "
+      "after "
+      "every message of the input (those three topics excepted).";
   s.examples = {"slam-batch mission survey.auv -o survey-slam.auv --tum slam.tum",
                 "slam-batch mission survey.auv -o out.auv && auv-eval trajectory out.auv --topic /nav/pose"};
   s.min_inputs = 1;
@@ -615,6 +618,7 @@ core::ExitCode run_mission(core::Invocation& inv) {
   // The input passes through, then the two trajectories; an earlier run's are replaced.
   const std::string pose_topic = "/nav/pose";
   const std::string dr_topic = "/nav/dead_reckoning";
+  const std::string graph_topic = "/slam/graph";
   LogOutput out(inv, writer_options(inv.options));
   {
     LogInput in(path);
@@ -625,7 +629,9 @@ core::ExitCode run_mission(core::Invocation& inv) {
                            }});
     log::MessageView m;
     while (reader.next(m)) {
-      if (m.channel && (m.channel->topic == pose_topic || m.channel->topic == dr_topic)) continue;
+      if (m.channel &&
+          (m.channel->topic == pose_topic || m.channel->topic == dr_topic || m.channel->topic == graph_topic))
+        continue;
       out.write(m);
     }
     out.add_input(reader.input_digest());
@@ -647,6 +653,10 @@ core::ExitCode run_mission(core::Invocation& inv) {
   for (const auto& [stamp, T] : mission.dead_reckoning) {
     writer.write(dr_channel, stamp, stamp, nav_state(stamp, T, "dead_reckoning"));
   }
+  // The solved factor graph once, stamped with the last keyframe.
+  const uint64_t last = poses.empty() ? 0 : poses.back().stamp_ns.value_or(0);
+  writer.write(writer.channel<auvkit::PoseGraph>(graph_topic), last, last,
+               to_graph_message(mission.graph, report, last));
   if (inv.options.has("tum"))
     posegraph::write_tum(mission.graph, std::filesystem::path(inv.options.get_string("tum")));
   summary.set("poses_written", poses.size());

@@ -8,10 +8,12 @@
 #include <cmath>
 #include <fstream>
 #include <iostream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <numbers>
 
 #include "auvkit/nav.pb.h"
+#include "auvkit/slam.pb.h"
 #include "core/error.h"
 #include "eval/trajectory.h"
 #include "geo/rotation.h"
@@ -290,6 +292,19 @@ TEST(SlamBatchMission, TrajectoryOnNavPoseBeatsDeadReckoningInAuvEval) {
   ASSERT_EQ(poses.size(), summary["keyframes"].get<std::size_t>());
   ASSERT_EQ(poses[10].pose_covariance_size(), 36);
   EXPECT_GT(poses[10].pose_covariance(0), 0.0);
+  // The factor graph on /slam/graph: every keyframe, an odometry edge between consecutive ones, a depth
+  // factor per keyframe and a position factor per fix used.
+  const auto graphs = testing::read_topic<auvkit::PoseGraph>(out, "/slam/graph");
+  ASSERT_EQ(graphs.size(), 1u);
+  const auto keyframes = summary["keyframes"].get<int>();
+  EXPECT_EQ(graphs[0].nodes_size(), keyframes);
+  std::map<int, int> by_type;
+  for (const auto& f : graphs[0].factors()) ++by_type[f.type()];
+  EXPECT_EQ(by_type[GraphFactor::TYPE_RELATIVE_POSE3], keyframes - 1);
+  EXPECT_EQ(by_type[GraphFactor::TYPE_ABSOLUTE_POSITION], 61);
+  EXPECT_EQ(by_type[GraphFactor::TYPE_ABSOLUTE_DEPTH], keyframes);
+  EXPECT_EQ(graphs[0].nodes(10).covariance_size(), 36);
+  EXPECT_EQ(graphs[0].status(), "converged");
   // The input passed through.
   EXPECT_EQ(testing::read_topic<NavState>(out, "/truth/pose").size(),
             testing::read_topic<NavState>(sim, "/truth/pose").size());
