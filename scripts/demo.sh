@@ -91,4 +91,10 @@ step "a side-scan mosaic of the simulated survey (grazing-angle priority), as Ge
 "$bin/map-export" mosaic "$out/sim.auv" --nav-topic '^/truth/pose$' --georef compute -o "$out/sss_mosaic.tif" \
   --also "$out/sss_mosaic.png" --quicklook intensity
 
+step "the vehicle's track from its own navigation: DVL dead reckoning fused with depth, attitude and USBL fixes in a pose graph" \
+     "slam-batch mission $out/sim.auv -o $out/sim_slam.auv && auv-eval trajectory $out/sim_slam.auv --topic /nav/pose (then /nav/dead_reckoning)"
+"$bin/slam-batch" mission "$out/sim.auv" -o "$out/sim_slam.auv" --tum "$out/sim_slam.tum"
+"$bin/auv-eval" trajectory "$out/sim_slam.auv" --topic /nav/pose | grep -E '^ate\.(translation\.rmse|horizontal\.rmse|vertical\.rmse)'
+"$bin/auv-eval" trajectory "$out/sim_slam.auv" --topic /nav/dead_reckoning | grep -E '^ate\.(translation\.rmse|horizontal\.rmse|vertical\.rmse)'
+
 printf '\nDemo output in %s/.\n' "$out"
