@@ -122,5 +122,5 @@ if(AUVKIT_BUILD_TESTS AND TARGET auvkit::tools_slam)
   auvkit_add_test(mission_graph_tests SOURCES tests/mission_graph_test.cpp
     DEPS auvkit::tools_slam auvkit::eval auvkit::slam auvkit::posegraph auvkit::msg auvkit::log auvkit::proto
          nlohmann_json::nlohmann_json)
-  add_dependencies(mission_graph_tests auv-sim slam-batch auv-eval)
+  add_dependencies(mission_graph_tests auv-sim slam-batch auv-eval auvlog)
 endif()

@@ -634,6 +634,9 @@ core::ExitCode run_mission(core::Invocation& inv) {
         continue;
       out.write(m);
     }
+    // A damaged input keeps what came before the damage; the run says where, and exits 4.
+    if (const auto damage = reader.damage())
+      summary.skipped(path, damage->offset, damage->what, std::max<uint64_t>(1, reader.damaged_chunks()));
     out.add_input(reader.input_digest());
   }
   msg::ProtoWriter writer(out.writer());

@@ -1,5 +1,5 @@
 // Graph files: counts and numbers on the benchmark graphs (expected values from the files themselves,
-// counted with awk, or from /work/notes7/formats_and_ceres.md section 1.5 and isam/README), hand-computed
+// counted with awk over the files in ../shared/data/posegraph, or from its isam/README), hand-computed
 // information conversions, round trips through every writer, the iSAM initial guess and the errors.
 #include "posegraph/graph_io.h"
 

@@ -1,6 +1,6 @@
 // The SE-Sync objective and chi2 (posegraph/objective.h) against values established independently:
-// the worked examples of the issue-7 research note (/work/notes7/sesync_objective.md §2.1, computed by a
-// separate python script), closed forms, and F at the benchmark files' own initial guesses (note §4, the
+// the worked examples of docs/slam/objective.md (computed by a separate python script written from
+// SE-Sync's reader, not by this code), closed forms, and F at the benchmark files' own initial guesses (the
 // same script). The files are read by the minimal g2o reader below, written for these tests from the
 // grammar (note formats_and_ceres.md §1.1-1.2), independently of posegraph/graph_io.
 #include "posegraph/objective.h"
@@ -125,7 +125,7 @@ PoseGraph worked_example_2d() {
       "EDGE_SE2 0 2 1.85 0.70 0.24 25 0 0 100 0 100\n");
 }
 
-// /work/notes7/two_pose_test.g2o: rotation error 0.3 rad about (0.48, -0.6, 0.64), translation error
+// Two poses, one edge: rotation error 0.3 rad about (0.48, -0.6, 0.64), translation error
 // (0.1, -0.2, 0.3), information diag(100 I3, 400 I3).
 constexpr const char* kTwoPose3d =
     "VERTEX_SE3:QUAT 0 0 0 0 0 0 0 1\n"

@@ -305,6 +305,23 @@ TEST(SlamBatchMission, TrajectoryOnNavPoseBeatsDeadReckoningInAuvEval) {
   EXPECT_EQ(by_type[GraphFactor::TYPE_ABSOLUTE_DEPTH], keyframes);
   EXPECT_EQ(graphs[0].nodes(10).covariance_size(), 36);
   EXPECT_EQ(graphs[0].status(), "converged");
+  // A mission cut off mid-file still gives its trajectory up to the damage, with exit 4 naming the file.
+  {
+    // Small chunks (auvlog cat rewrites it), so that the cut leaves whole chunks before it.
+    const auto cut = dir / "cut.auv";
+    ASSERT_EQ(testing::run_command(tool("auvlog") + " cat " + testing::shell_quote(sim.string()) +
+                                   " --chunk-size 65536 -o " + testing::shell_quote(cut.string()))
+                  .exit_code,
+              0);
+    std::filesystem::resize_file(cut, std::filesystem::file_size(cut) * 2 / 3);
+    auto c = testing::run_command(tool("slam-batch") + " mission " + testing::shell_quote(cut.string()) +
+                                  " -o " + testing::shell_quote((dir / "cut_out.auv").string()));
+    EXPECT_EQ(c.exit_code, 4) << c.err;
+    EXPECT_NE(c.err.find("cut.auv"), std::string::npos) << c.err;
+    const auto cut_poses = testing::read_topic<NavState>(dir / "cut_out.auv", "/nav/pose");
+    EXPECT_GT(cut_poses.size(), poses.size() / 3);
+    EXPECT_LT(cut_poses.size(), poses.size());
+  }
   // The input passed through.
   EXPECT_EQ(testing::read_topic<NavState>(out, "/truth/pose").size(),
             testing::read_topic<NavState>(sim, "/truth/pose").size());

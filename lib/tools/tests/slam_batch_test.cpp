@@ -1,7 +1,7 @@
 // slam-batch end to end, run as a user runs it, on the shared benchmark graphs and on small graphs the
 // tests write. Expected values never come from slam-batch's own code paths:
 // - SE-Sync's certified optimum and GTSAM's published objective on parking-garage (issue 7), F at the
-//   file's own guess computed by an independent script (/work/notes7/sesync_objective.md section 4);
+//   file's own guess computed by an independent script (the method of docs/slam/objective.md);
 // - the files' own contents (vertex and edge counts, EQUIV lines, the same graph shipped as TORO and g2o);
 // - lib/posegraph's readers reading back what the tool wrote, and `slam-batch evaluate` scoring those
 //   poses against the original file's edges;
