@@ -33,6 +33,10 @@ packages+=(
 packages+=(
   libceres-dev
 )
+# Camera registration (lib/vision: CLAHE, SIFT, homography/essential matrix): OpenCV 4.6.
+packages+=(
+  libopencv-dev
+)
 # Python 3 parses KML and CSV back in the export tests (ElementTree, csv) and runs scripts/map_accuracy.sh.
 packages+=(
   python3
