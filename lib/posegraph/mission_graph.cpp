@@ -1,12 +1,14 @@
 #include "posegraph/mission_graph.h"
 
 #include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <sstream>
 
 #include "core/error.h"
+#include "core/statistics.h"
 #include "geo/rotation.h"
 
 namespace auvkit::posegraph {
@@ -68,6 +70,32 @@ struct AttitudeSigmas {
   double roll = 0, pitch = 0, heading = 0;
 };
 
+// Raises a covariance to at least F = diag(h^2, h^2, v^2) in the generalised sense: with
+// W = F^-1/2, the eigenvalues of W C W below 1 become 1, so C' >= F and C' >= C (each direction keeps
+// the larger of its own variance and the floor's).
+Eigen::Matrix3d floored(const Eigen::Matrix3d& C, double h, double v) {
+  const Eigen::Vector3d f(h, h, v);
+  const Eigen::Matrix3d W = f.cwiseInverse().asDiagonal();
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(W * C * W);
+  const Eigen::Vector3d lambda = es.eigenvalues().cwiseMax(1.0);
+  const Eigen::Matrix3d Cw = es.eigenvectors() * lambda.asDiagonal() * es.eigenvectors().transpose();
+  return f.asDiagonal() * Cw * f.asDiagonal();
+}
+
+std::string sighting_name(const LandmarkSighting& s) {
+  return "sighting " + (s.source.empty() ? std::string("?") : s.source) + " #" +
+         std::to_string(s.detection_id);
+}
+
+// A landmark while associating: a Kalman estimate of its world position from the sightings so far.
+struct LandmarkTrack {
+  Eigen::Vector3d p_world_m = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d P = Eigen::Matrix3d::Identity();
+  double last_distance_m = 0.0;  // dead-reckoned distance travelled at the last sighting
+  std::optional<std::uint64_t> track_id;
+  std::vector<std::size_t> members;  // indices into the sorted sightings
+};
+
 }  // namespace
 
 std::optional<std::string> MissionGraphOptions::check() const {
@@ -81,6 +109,7 @@ std::optional<std::string> MissionGraphOptions::check() const {
   if (!positive(keyframe_max_interval_s))
     return fmt("keyframe_max_interval_s", keyframe_max_interval_s, "> 0");
   if (!positive(dvl_sigma_mps)) return fmt("dvl_sigma_mps", dvl_sigma_mps, "> 0");
+  if (!positive(dvl_gap_sigma_mps)) return fmt("dvl_gap_sigma_mps", dvl_gap_sigma_mps, "> 0");
   if (!std::isfinite(heading_random_walk_rad_per_sqrt_s) || heading_random_walk_rad_per_sqrt_s < 0)
     return fmt("heading_random_walk_rad_per_sqrt_s", heading_random_walk_rad_per_sqrt_s, ">= 0");
   if (!positive(attitude_sigma_floor_rad))
@@ -91,6 +120,19 @@ std::optional<std::string> MissionGraphOptions::check() const {
     return fmt("fix_max_time_offset_s", fix_max_time_offset_s, ">= 0");
   if (!std::isfinite(sample_max_time_offset_s) || sample_max_time_offset_s < 0)
     return fmt("sample_max_time_offset_s", sample_max_time_offset_s, ">= 0");
+  if (!(landmark_gate_probability > 0 && landmark_gate_probability < 1))
+    return fmt("landmark_gate_probability", landmark_gate_probability, "in (0, 1)");
+  if (!std::isfinite(landmark_ambiguity_margin) || landmark_ambiguity_margin < 0)
+    return fmt("landmark_ambiguity_margin", landmark_ambiguity_margin, ">= 0");
+  if (!std::isfinite(landmark_drift_fraction) || landmark_drift_fraction < 0)
+    return fmt("landmark_drift_fraction", landmark_drift_fraction, ">= 0");
+  if (landmark_min_sightings < 1) return fmt("landmark_min_sightings", landmark_min_sightings, ">= 1");
+  if (!positive(landmark_sigma_floor_horizontal_m))
+    return fmt("landmark_sigma_floor_horizontal_m", landmark_sigma_floor_horizontal_m, "> 0");
+  if (!positive(landmark_sigma_floor_vertical_m))
+    return fmt("landmark_sigma_floor_vertical_m", landmark_sigma_floor_vertical_m, "> 0");
+  if (!std::isfinite(sighting_max_time_offset_s) || sighting_max_time_offset_s < 0)
+    return fmt("sighting_max_time_offset_s", sighting_max_time_offset_s, ">= 0");
   return std::nullopt;
 }
 
@@ -122,8 +164,10 @@ MissionGraph build_mission_graph(const MissionInputs& in, const MissionGraphOpti
 
   // ---------------------------------------------------------------- dead reckoning at every DVL sample
   //   p_k = p_{k-1} + (R_{k-1} v_{k-1} + R_k v_k) / 2 dt     (trapezoid; R from the slerped AHRS)
-  // A sample without bottom lock moves nothing; the next valid one covers the gap alone (R_k v_k dt).
-  // cum_var[k]: the integrated white velocity noise, sum sigma_v^2 dt^2, per axis (m^2).
+  // Across samples without bottom lock: inside the gap the last valid velocity is held; the first valid
+  // sample after it takes the trapezoid over the whole gap (the velocities either side), with the gap's own
+  // variance (dvl_gap_sigma_mps T_gap)^2. Samples before the first valid one do not move.
+  // cum_var[k]: the integrated white velocity noise, sum sigma_v^2 dt^2, per axis (m^2), plus the gaps'.
   Eigen::Vector3d p = Eigen::Vector3d::Zero();
   {
     const FixSample* start = nullptr;
@@ -140,6 +184,15 @@ MissionGraph build_mission_graph(const MissionInputs& in, const MissionGraphOpti
   std::vector<Eigen::Vector3d> v_world(n, Eigen::Vector3d::Zero());
   std::vector<bool> depth_in_dr(n, false);
   out.dead_reckoning.reserve(n);
+  std::size_t last_valid = n;  // the last sample with bottom lock so far (n: none yet)
+  Eigen::Vector3d p_last_valid = p;
+  auto advance = [&](const Eigen::Vector3d& step) {
+    p = p_last_valid;
+    if (o.dr_depth_from_sensor)
+      p.head<2>() += step.head<2>();
+    else
+      p += step;
+  };
   for (std::size_t k = 0; k < n; ++k) {
     const Eigen::Quaterniond q = attitude_at(att, dvl[k].stamp_ns);
     const double sigma = dvl[k].sigma_mps > 0 ? dvl[k].sigma_mps : o.dvl_sigma_mps;
@@ -147,17 +200,22 @@ MissionGraph build_mission_graph(const MissionInputs& in, const MissionGraphOpti
     if (k > 0) {
       cum_dist[k] = cum_dist[k - 1];
       cum_var[k] = cum_var[k - 1];
+    }
+    if (last_valid < n) {
+      const double dt = seconds_between(dvl[last_valid].stamp_ns, dvl[k].stamp_ns);
+      const double gap_var = o.dvl_gap_sigma_mps * o.dvl_gap_sigma_mps * dt * dt;
       if (dvl[k].valid) {
-        const double dt = seconds_between(dvl[k - 1].stamp_ns, dvl[k].stamp_ns);
-        const Eigen::Vector3d step = dvl[k - 1].valid
-                                         ? Eigen::Vector3d(0.5 * (v_world[k - 1] + v_world[k]) * dt)
-                                         : Eigen::Vector3d(v_world[k] * dt);
-        if (o.dr_depth_from_sensor)
-          p.head<2>() += step.head<2>();
-        else
-          p += step;
-        cum_dist[k] += step.norm();
-        cum_var[k] += sigma * sigma * dt * dt;
+        // The trapezoid from the last valid sample: k - 1, or the far side of a gap.
+        const Eigen::Vector3d step = 0.5 * (v_world[last_valid] + v_world[k]) * dt;
+        advance(step);
+        cum_dist[k] = cum_dist[last_valid] + step.norm();
+        cum_var[k] = cum_var[last_valid] + sigma * sigma * dt * dt + (last_valid + 1 < k ? gap_var : 0.0);
+      } else {
+        // In a gap: the last valid velocity held, its error growing with the gap.
+        const Eigen::Vector3d step = v_world[last_valid] * dt;
+        advance(step);
+        cum_dist[k] = cum_dist[last_valid] + step.norm();
+        cum_var[k] = cum_var[last_valid] + gap_var;
       }
     }
     if (o.dr_depth_from_sensor) {
@@ -165,6 +223,10 @@ MissionGraph build_mission_graph(const MissionInputs& in, const MissionGraphOpti
         p.z() = *z;
         depth_in_dr[k] = true;
       }
+    }
+    if (dvl[k].valid) {
+      last_valid = k;
+      p_last_valid = p;
     }
     geo::Pose3 T;
     T.q = q;
@@ -187,6 +249,148 @@ MissionGraph build_mission_graph(const MissionInputs& in, const MissionGraphOpti
         ++out.fixes_skipped;
     }
   }
+
+  // ---------------------------------------------------------------- landmark association
+  // In time order, at the dead-reckoned pose of each sighting (position linear between DVL samples,
+  // rotation the slerped AHRS, as the DR itself):
+  //   z = T_world_body(t) p_body,  R = R_world_body C_body R_world_body^T   (C floored, see options)
+  // A landmark keeps a Kalman estimate (p, P). Before a sighting is compared with it, P grows by the
+  // dead reckoning's drift since the landmark's last sighting, (f d)^2 on the horizontal axes (d = the
+  // distance travelled, f = landmark_drift_fraction): a revisit an hour later is gated as widely as the
+  // navigation can be wrong by then. d2 = v^T (P + R)^-1 v, v = z - p, against the chi-square (3 dof)
+  // quantile. A tracked sighting joins its track's landmark whatever the gate says (the tracker saw the
+  // sequence); an untracked one joins the nearest landmark in the gate unless a second one is within
+  // landmark_ambiguity_margin of it (then it is dropped: a wrong association bends the trajectory, a
+  // dropped one only loses a constraint).
+  std::vector<std::size_t> order(in.sightings.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    return in.sightings[a].stamp_ns < in.sightings[b].stamp_ns;
+  });
+  struct Placed {
+    std::size_t input = 0;                // index into in.sightings
+    std::size_t dvl = 0;                  // nearest DVL sample: the keyframe it binds
+    geo::Pose3 T_world_body;              // dead-reckoned at the sighting's stamp
+    Eigen::Matrix3d C_body;               // floored covariance
+    std::optional<std::size_t> landmark;  // index into tracks
+  };
+  std::vector<Placed> placed;
+  std::vector<LandmarkTrack> tracks;
+  out.landmarks.sightings = in.sightings.size();
+  out.sighting_landmark.assign(in.sightings.size(), std::nullopt);
+  if (o.use_landmarks && !in.sightings.empty()) {
+    const double gate = core::chi_square_quantile(o.landmark_gate_probability, 3);
+    auto dr_at = [&](std::uint64_t t, double& distance_m) {
+      geo::Pose3 T;
+      T.q = attitude_at(att, t);
+      auto it = std::lower_bound(dvl.begin(), dvl.end(), t,
+                                 [](const DvlSample& x, std::uint64_t v) { return x.stamp_ns < v; });
+      if (it == dvl.begin() || it == dvl.end()) {
+        const std::size_t k = it == dvl.begin() ? 0 : n - 1;
+        T.p_m = out.dead_reckoning[k].second.p_m;
+        distance_m = cum_dist[k];
+        return T;
+      }
+      const std::size_t k = static_cast<std::size_t>(it - dvl.begin());
+      const double s =
+          seconds_between(dvl[k - 1].stamp_ns, t) / seconds_between(dvl[k - 1].stamp_ns, dvl[k].stamp_ns);
+      T.p_m = (1 - s) * out.dead_reckoning[k - 1].second.p_m + s * out.dead_reckoning[k].second.p_m;
+      distance_m = (1 - s) * cum_dist[k - 1] + s * cum_dist[k];
+      return T;
+    };
+    for (const std::size_t i : order) {
+      const LandmarkSighting& sg = in.sightings[i];
+      Eigen::LLT<Eigen::Matrix3d> llt(sg.covariance);
+      if (!sg.p_body_m.allFinite() || !sg.covariance.allFinite() || llt.info() != Eigen::Success ||
+          (sg.covariance - sg.covariance.transpose()).norm() > 1e-9 * (1 + sg.covariance.norm()))
+        throw core::InputError("mission", std::nullopt,
+                               std::string(kStage) + sighting_name(sg) +
+                                   ": position or covariance not finite, or covariance not symmetric "
+                                   "positive definite");
+      const auto k = nearest(dvl, sg.stamp_ns, o.sighting_max_time_offset_s);
+      if (!k) {
+        ++out.landmarks.outside_dvl_span;
+        continue;
+      }
+      Placed pl;
+      pl.input = i;
+      pl.dvl = *k;
+      double distance_m = 0;
+      pl.T_world_body = dr_at(sg.stamp_ns, distance_m);
+      pl.C_body =
+          floored(sg.covariance, o.landmark_sigma_floor_horizontal_m, o.landmark_sigma_floor_vertical_m);
+      const Eigen::Matrix3d Rwb = pl.T_world_body.q.toRotationMatrix();
+      const Eigen::Vector3d z = pl.T_world_body * sg.p_body_m;
+      const Eigen::Matrix3d R = Rwb * pl.C_body * Rwb.transpose();
+      auto predicted = [&](const LandmarkTrack& l) {
+        const double drift = o.landmark_drift_fraction * std::max(0.0, distance_m - l.last_distance_m);
+        Eigen::Matrix3d P = l.P;
+        P(0, 0) += drift * drift;
+        P(1, 1) += drift * drift;
+        return P;
+      };
+      auto d2_of = [&](const LandmarkTrack& l) {
+        const Eigen::Vector3d v = z - l.p_world_m;
+        return v.dot((predicted(l) + R).ldlt().solve(v));
+      };
+      std::optional<std::size_t> join;
+      if (sg.track_id) {
+        for (std::size_t j = 0; j < tracks.size(); ++j)
+          if (tracks[j].track_id == sg.track_id) join = j;
+        if (join) ++out.landmarks.by_track;
+      } else {
+        double best = std::numeric_limits<double>::infinity(), second = best;
+        std::size_t best_j = 0;
+        for (std::size_t j = 0; j < tracks.size(); ++j) {
+          const double d2 = d2_of(tracks[j]);
+          if (d2 < best) {
+            second = best;
+            best = d2;
+            best_j = j;
+          } else if (d2 < second) {
+            second = d2;
+          }
+        }
+        if (best < gate) {
+          if (second < gate && second - best < o.landmark_ambiguity_margin) {
+            ++out.landmarks.ambiguous;
+            continue;
+          }
+          join = best_j;
+          ++out.landmarks.by_gate;
+        }
+      }
+      if (join) {
+        LandmarkTrack& l = tracks[*join];
+        const Eigen::Matrix3d P = predicted(l);
+        const Eigen::Matrix3d K = P * (P + R).inverse();
+        l.p_world_m += K * (z - l.p_world_m);
+        l.P = (Eigen::Matrix3d::Identity() - K) * P;
+        l.P = 0.5 * (l.P + l.P.transpose());
+        l.last_distance_m = distance_m;
+      } else {
+        LandmarkTrack l;
+        l.p_world_m = z;
+        l.P = R;
+        l.last_distance_m = distance_m;
+        l.track_id = sg.track_id;
+        tracks.push_back(l);
+        join = tracks.size() - 1;
+        ++out.landmarks.new_landmarks;
+      }
+      tracks[*join].members.push_back(placed.size());
+      pl.landmark = join;
+      placed.push_back(pl);
+    }
+    for (const auto& l : tracks) {
+      if (l.members.size() >= static_cast<std::size_t>(o.landmark_min_sightings)) {
+        for (const std::size_t m : l.members) forced[placed[m].dvl] = true;
+      } else {
+        out.landmarks.too_few_sightings += l.members.size();
+      }
+    }
+  }
+
   std::vector<std::size_t> kf;  // DVL sample index of each keyframe; the keyframe's key is its position
   std::vector<Key> key_of(n, -1);
   for (std::size_t k = 0; k < n; ++k) {
@@ -328,6 +532,46 @@ MissionGraph build_mission_graph(const MissionInputs& in, const MissionGraphOpti
     g.positions.push_back(f);
     ++out.fixes_used;
   }
+
+  // ---------------------------------------------------------------- landmarks and their observations
+  // A sighting at t binds the keyframe at its nearest DVL sample k; its point moves into that keyframe's
+  // body frame along the dead reckoning (exact to the DR, which is all that is known between them):
+  //   p_k = T_world_k^-1 T_world_body(t) p_body,   C_k = R_k_t C_body R_k_t^T,  R_k_t = R_world_k^T R_world_t
+  for (std::size_t j = 0; j < tracks.size(); ++j) {
+    const LandmarkTrack& l = tracks[j];
+    if (l.members.size() < static_cast<std::size_t>(o.landmark_min_sightings)) continue;
+    LandmarkVertex lv;
+    lv.id = static_cast<Key>(kf.size() + out.landmark_info.size());
+    lv.p_world_m = l.p_world_m;
+    g.add_landmark(lv);
+    LandmarkInfo info;
+    info.id = lv.id;
+    info.track_id = l.track_id;
+    info.sightings = l.members.size();
+    const LandmarkSighting& first = in.sightings[placed[l.members.front()].input];
+    info.class_name = first.class_name;
+    info.first_seen_ns = first.stamp_ns;
+    info.last_seen_ns = in.sightings[placed[l.members.back()].input].stamp_ns;
+    out.landmark_info.push_back(info);
+    for (const std::size_t m : l.members) {
+      const Placed& pl = placed[m];
+      const LandmarkSighting& sg = in.sightings[pl.input];
+      const geo::Pose3& T_world_k = out.dead_reckoning[pl.dvl].second;
+      const Eigen::Matrix3d R_k_t = (T_world_k.q.conjugate() * pl.T_world_body.q).toRotationMatrix();
+      LandmarkObservation f;
+      f.pose = key_of[pl.dvl];
+      f.landmark = lv.id;
+      f.p_body_m = T_world_k.inverse() * (pl.T_world_body * sg.p_body_m);
+      const Eigen::Matrix3d C = R_k_t * pl.C_body * R_k_t.transpose();
+      f.information = C.inverse();
+      f.information = 0.5 * (f.information + f.information.transpose());
+      f.source.file = "mission " + sighting_name(sg) + " -> landmark " + std::to_string(lv.id);
+      g.observations.push_back(f);
+      out.sighting_landmark[pl.input] = lv.id;
+      ++out.landmarks.observations;
+    }
+  }
+  out.landmarks.landmarks_in_graph = out.landmark_info.size();
   return out;
 }
 

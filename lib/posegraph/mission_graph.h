@@ -19,6 +19,7 @@
 
 #include "geo/pose.h"
 #include "posegraph/graph.h"
+#include "posegraph/sighting.h"
 
 namespace auvkit::posegraph {
 
@@ -63,6 +64,9 @@ struct MissionInputs {
   std::vector<AttitudeSample> attitude;
   std::vector<DepthSample> depth;
   std::vector<FixSample> fixes;
+  // Objects the sonars saw (side-scan detections, tracks), in body axes at their stamps: landmark
+  // observations (MissionGraphOptions::use_landmarks).
+  std::vector<LandmarkSighting> sightings;
 };
 
 struct MissionGraphOptions {
@@ -72,6 +76,11 @@ struct MissionGraphOptions {
   double keyframe_max_interval_s = 10.0;
   // DVL velocity noise, m/s per axis, for samples that state none; default 0.01.
   double dvl_sigma_mps = 0.01;
+  // Across a gap without bottom lock (a hull's end, a steep slope) the motion is interpolated between the
+  // velocities either side, with this one-sigma velocity error over the whole gap (fully correlated:
+  // (sigma T_gap)^2 per axis), so that loop closures can move what the DVL did not measure. m/s; default
+  // 0.1.
+  double dvl_gap_sigma_mps = 0.1;
   // Rotation noise of the odometry on top of the two AHRS readings' sigmas, rad/sqrt(s) per axis;
   // default 1e-4 (0.0057 deg/sqrt(s)).
   double heading_random_walk_rad_per_sqrt_s = 1e-4;
@@ -94,7 +103,55 @@ struct MissionGraphOptions {
   // default 0.5.
   double sample_max_time_offset_s = 0.5;
 
+  // ---- landmarks (MissionInputs::sightings; docs/slam/missions.md, "Landmarks")
+  // Landmark vertices and observation factors from the sightings; default true.
+  bool use_landmarks = true;
+  // Association gate: a sighting joins a landmark when the squared Mahalanobis distance of their
+  // difference is below the chi-square (3 dof) quantile of this probability; default 0.99 (11.34).
+  double landmark_gate_probability = 0.99;
+  // Conservative association: when a second landmark is within this much squared Mahalanobis distance
+  // of the best one (both inside the gate), the sighting is ambiguous and is dropped (counted), not
+  // guessed; default 9 (three sigmas' worth).
+  double landmark_ambiguity_margin = 9.0;
+  // Growth of the dead reckoning's horizontal one-sigma error per metre travelled, used only to widen
+  // the gate between a landmark's last sighting and the next one (revisits after a long run); default
+  // 0.02 (2 %: a 1 deg heading error is 1.7 %).
+  double landmark_drift_fraction = 0.02;
+  // A landmark enters the graph only with at least this many sightings (a single one constrains
+  // nothing); default 2.
+  int landmark_min_sightings = 2;
+  // Floors on an observation's one-sigma in the body frame's horizontal (x, y) and vertical (z) axes,
+  // metres: the covariance is raised to at least diag(h^2, h^2, v^2) (flat-seabed model, the highlight
+  // vs the object's centre); defaults 0.3 and 0.3.
+  double landmark_sigma_floor_horizontal_m = 0.3;
+  double landmark_sigma_floor_vertical_m = 0.3;
+  // A sighting further than this from every DVL sample is skipped (counted), seconds; default 0.5.
+  double sighting_max_time_offset_s = 0.5;
+
   std::optional<std::string> check() const;
+};
+
+// What became of the sightings (MissionGraph::landmarks).
+struct LandmarkAssociation {
+  std::size_t sightings = 0;           // given
+  std::size_t outside_dvl_span = 0;    // skipped: no DVL sample within sighting_max_time_offset_s
+  std::size_t by_track = 0;            // joined a landmark by their track id
+  std::size_t by_gate = 0;             // joined a landmark by the nearest-neighbour gate
+  std::size_t new_landmarks = 0;       // started a landmark (tracked or not)
+  std::size_t ambiguous = 0;           // dropped: two landmarks within the ambiguity margin
+  std::size_t too_few_sightings = 0;   // sightings of landmarks below landmark_min_sightings
+  std::size_t observations = 0;        // LandmarkObservation factors made
+  std::size_t landmarks_in_graph = 0;  // landmark vertices made
+};
+
+// One landmark vertex of the graph and where it came from.
+struct LandmarkInfo {
+  Key id = 0;
+  std::string class_name;  // the first sighting's class
+  std::size_t sightings = 0;
+  std::uint64_t first_seen_ns = 0;
+  std::uint64_t last_seen_ns = 0;
+  std::optional<std::uint64_t> track_id;
 };
 
 struct MissionGraph {
@@ -106,11 +163,20 @@ struct MissionGraph {
   std::size_t fixes_skipped = 0;               // no DVL sample within fix_max_time_offset_s
   std::size_t fixes_default_covariance = 0;    // covariance replaced by fix_default_sigma_m
   bool dead_reckoning_started_at_fix = false;  // else at the world origin
+  LandmarkAssociation landmarks;
+  // Parallel to graph.landmarks().
+  std::vector<LandmarkInfo> landmark_info;
+  // Per input sighting (input order): the landmark key its observation factor names, nullopt when it
+  // gave none (skipped, ambiguous, or its landmark had too few sightings).
+  std::vector<std::optional<Key>> sighting_landmark;
 };
 
-// Keys are 0..keyframes-1 in time order; vertex 0 is fixed only when no fix is used (the fixes give
-// the gauge otherwise). Throws core::UsageError for bad options, core::InputError (file "mission") when
-// there are no DVL or no attitude samples.
+// Keys are 0..keyframes-1 in time order, then the landmarks (keyframes..); vertex 0 is fixed only when
+// no fix is used (the fixes give the gauge otherwise). Each sighting of a landmark in the graph binds a
+// keyframe at its nearest DVL sample (like a fix); its observation is moved there along the dead
+// reckoning. Association (docs/slam/missions.md): by track id when the sighting has one, otherwise the
+// nearest landmark at the dead-reckoned position within the gate, in time order. Throws core::UsageError for
+// bad options, core::InputError (file "mission") when there are no DVL or no attitude samples.
 MissionGraph build_mission_graph(const MissionInputs& inputs, const MissionGraphOptions& options = {});
 
 // R_world_body at t: slerp between the attitude samples bracketing t, the nearest one outside their

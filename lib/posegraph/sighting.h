@@ -1,7 +1,7 @@
 // A landmark seen from the vehicle: where a detection (or a track's update) puts an object in the body frame
 // at one instant. The common input of the two landmark back ends: the pose graph's landmark observations
-// (mission_graph.h) and the EKF submap SLAM (lib/submap). Plain data: the readers (lib/tools/mission_inputs.h)
-// convert the sonar's polar measurement and the sensor mounting into it.
+// (mission_graph.h) and the EKF submap SLAM (lib/submap). Plain data: the readers
+// (lib/tools/mission_inputs.h) convert the sonar's polar measurement and the sensor mounting into it.
 #pragma once
 
 #include <Eigen/Core>
@@ -18,7 +18,7 @@ struct LandmarkSighting {
   Eigen::Matrix3d covariance = Eigen::Matrix3d::Identity();  // of p_body_m, m^2
   // The tracker's id when /track associated the detection; nullopt: the back end associates it itself.
   std::optional<std::uint64_t> track_id;
-  std::string source;             // the topic it came from ("/detect/sss/port")
+  std::string source;              // the topic it came from ("/detect/sss/port")
   std::uint64_t detection_id = 0;  // Detection::id within that topic
   std::string class_name;          // the detector's class ("object", "mine_like", ...)
 };

@@ -8,6 +8,7 @@
 #   sim_vehicle   6-DOF dynamics, thrusters, adaptive control, guidance and mission plans
 #   sim_nav       DVL, IMU/AHRS, depth, altimeter, GNSS, USBL/LBL models
 #   sim_sonar     forward-looking, side-scan, profiling, single-beam and obstacle-avoidance sonars
+#   sim_optical   the still camera
 #   sim_sensors   the registry of every sensor type
 auvkit_add_module(sim KIND LIGHT
   SOURCES
@@ -21,11 +22,12 @@ add_subdirectory(embree)
 add_subdirectory(vehicle)
 add_subdirectory(nav)
 add_subdirectory(sonar)
+add_subdirectory(optical)
 
 auvkit_add_module(sim_sensors KIND LIGHT
   SOURCES
     sensors.cpp
-  DEPS auvkit::sim_nav auvkit::sim_sonar)
+  DEPS auvkit::sim_nav auvkit::sim_optical auvkit::sim_sonar)
 
 # The mission loop: scenario file in, .auv with every sensor and /truth/* out (HEAVY: it builds the Embree
 # caster).

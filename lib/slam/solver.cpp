@@ -97,6 +97,8 @@ std::optional<std::string> GncOptions::check() const {
     return "gnc.max_outer_iterations = " + std::to_string(max_outer_iterations) + ", must be >= 1";
   if (inner_iterations < 1)
     return "gnc.inner_iterations = " + std::to_string(inner_iterations) + ", must be >= 1";
+  if (!(inner_function_tolerance > 0.0))
+    return "gnc.inner_function_tolerance = " + std::to_string(inner_function_tolerance) + ", must be > 0";
   return std::nullopt;
 }
 
@@ -535,6 +537,7 @@ SolveReport optimize(PoseGraph& graph, const SolverOptions& options) {
     const double c2 = core::chi_square_quantile(options.gnc.inlier_probability, dof);
     ceres::Solver::Options inner = ceres_options;
     inner.max_num_iterations = options.gnc.inner_iterations;
+    inner.function_tolerance = std::max(options.function_tolerance, options.gnc.inner_function_tolerance);
     solve(inner);
     double r2_max = 0.0;
     for (auto& block : loops) r2_max = std::max(r2_max, squared_residual(problem, block.id));

@@ -54,6 +54,9 @@ struct GncOptions {
   double mu_step = 1.4;            // mu grows by this factor per outer iteration; default 1.4
   int max_outer_iterations = 100;  // default 100
   int inner_iterations = 20;       // Levenberg-Marquardt iterations per weighted solve; default 20
+  // Relative cost change that ends a weighted solve; default 1e-6. The weights move after each one, so
+  // converging it to the final solve's tolerance only spends time; the final solve uses the full one.
+  double inner_function_tolerance = 1e-6;
   std::optional<std::string> check() const;
 };
 

@@ -2,13 +2,15 @@
 # and uncertainty, a global level map of relations between submaps, loop candidates from it, Joint
 # Compatibility Branch and Bound data association, and fusion of submaps that share enough landmarks.
 # LIGHT: Eigen only (it can run onboard).
-set(SUBMAP_SOURCES)
+set(SUBMAP_SOURCES ekf_submap.cpp jcbb.cpp submap_slam.cpp)
 if(SUBMAP_SOURCES)
   auvkit_add_module(submap KIND LIGHT
     SOURCES ${SUBMAP_SOURCES}
-    DEPS Eigen3::Eigen auvkit::core auvkit::geo)
+    DEPS Eigen3::Eigen auvkit::core auvkit::geo auvkit::posegraph)
 endif()
 
 if(AUVKIT_BUILD_TESTS)
-  # submap tests
+  auvkit_add_test(submap_tests
+    SOURCES tests/jcbb_test.cpp tests/submap_slam_test.cpp
+    DEPS auvkit::submap)
 endif()

@@ -72,9 +72,9 @@ endif()
 # slam-batch drives the Ceres back end (lib/slam): a heavy module of its own.
 if(TARGET auvkit::slam)
   auvkit_add_module(tools_slam KIND HEAVY
-    SOURCES graph_message.cpp mission_inputs.cpp slam_batch.cpp
+    SOURCES graph_message.cpp mission_frontends.cpp mission_inputs.cpp slam_batch.cpp
     DEPS auvkit::tools auvkit::msg auvkit::log auvkit::proto auvkit::geo auvkit::core auvkit::posegraph
-         auvkit::slam)
+         auvkit::slam auvkit::vision)
 endif()
 
 # map-export and the exporters it drives link GDAL (lib/export): a heavy module of its own, so that the
@@ -120,7 +120,11 @@ if(AUVKIT_BUILD_TESTS AND TARGET auvkit::tools_slam)
   # The pose graph of an auv-sim mission's navigation (DVL, AHRS, depth, USBL), solved and scored against
   # /truth/pose; build_mission_graph on exact synthetic inputs (docs/slam/missions.md).
   auvkit_add_test(mission_graph_tests SOURCES tests/mission_graph_test.cpp
-    DEPS auvkit::tools_slam auvkit::eval auvkit::slam auvkit::posegraph auvkit::msg auvkit::log auvkit::proto
+    DEPS auvkit::tools_slam auvkit::eval auvkit::slam auvkit::posegraph auvkit::submap auvkit::msg auvkit::log auvkit::proto
          nlohmann_json::nlohmann_json)
-  add_dependencies(mission_graph_tests auv-sim slam-batch auv-eval auvlog)
+  add_dependencies(mission_graph_tests auv-sim slam-batch auv-eval auvlog detect)
+  # Camera loop closures on the simulated hull inspection, scored against /truth/pose.
+  auvkit_add_test(mission_frontends_tests SOURCES tests/mission_frontends_test.cpp
+    DEPS auvkit::tools_slam auvkit::eval auvkit::slam auvkit::posegraph auvkit::proto nlohmann_json::nlohmann_json)
+  add_dependencies(mission_frontends_tests auv-sim)
 endif()

@@ -5,12 +5,19 @@
 #include <cmath>
 #include <map>
 #include <optional>
+#include <regex>
+#include <set>
+#include <sstream>
 #include <string_view>
 
+#include "auvkit/detection.pb.h"
 #include "auvkit/nav.pb.h"
+#include "auvkit/sonar.pb.h"
+#include "auvkit/track.pb.h"
 #include "core/error.h"
 #include "geo/geodetic.h"
 #include "geo/rotation.h"
+#include "georef/georef.h"
 #include "msg/metadata.h"
 #include "msg/proto_io.h"
 #include "tools/log_io.h"
@@ -54,9 +61,140 @@ std::string lower_source(PositionFix::Source s) {
   }
 }
 
+// A scalar time series (altitude) interpolated linearly between samples at most 2 max_offset_s apart,
+// else the nearest sample within max_offset_s.
+struct ScalarSample {
+  std::uint64_t stamp_ns = 0;
+  double value = 0.0;
+  double sigma = 0.0;
+};
+std::optional<ScalarSample> scalar_at(const std::vector<ScalarSample>& v, std::uint64_t t,
+                                      double max_offset_s) {
+  if (v.empty()) return std::nullopt;
+  auto it = std::lower_bound(v.begin(), v.end(), t,
+                             [](const ScalarSample& s, std::uint64_t x) { return s.stamp_ns < x; });
+  auto dt = [](std::uint64_t a, std::uint64_t b) {
+    return a >= b ? static_cast<double>(a - b) * 1e-9 : static_cast<double>(b - a) * 1e-9;
+  };
+  if (it != v.end() && it != v.begin()) {
+    const auto& a = *(it - 1);
+    const auto& b = *it;
+    const double span = dt(b.stamp_ns, a.stamp_ns);
+    if (span > 0 && span <= 2 * max_offset_s) {
+      const double s = dt(t, a.stamp_ns) / span;
+      return ScalarSample{t, (1 - s) * a.value + s * b.value, std::max(a.sigma, b.sigma)};
+    }
+  }
+  const ScalarSample* best = nullptr;
+  if (it != v.end()) best = &*it;
+  if (it != v.begin() && (!best || dt(t, (it - 1)->stamp_ns) < dt(best->stamp_ns, t))) best = &*(it - 1);
+  if (!best || dt(best->stamp_ns, t) > max_offset_s) return std::nullopt;
+  return *best;
+}
+
+// What the reader keeps of a side-scan topic's pings: the bottom track per ping and the geometry of
+// the first ping (per side).
+struct PingTrack {
+  std::vector<ScalarSample> altitude;  // the ping's own bottom track, when it has one
+  double sample_spacing_m = 0.0;
+  double beam_width_along_rad = 0.0;
+};
+
 }  // namespace
 
-posegraph::MissionInputs read_mission_inputs(const std::string& auv_path, std::string* notes) {
+std::optional<std::string> SidescanSightingModel::check() const {
+  auto fmt = [](const char* name, double v, const char* rule) {
+    std::ostringstream s;
+    s << "sighting." << name << " = " << v << ", must be " << rule;
+    return s.str();
+  };
+  auto non_negative = [](double v) { return std::isfinite(v) && v >= 0; };
+  if (!std::isfinite(sample_spacing_m)) return fmt("sample_spacing_m", sample_spacing_m, "finite");
+  if (!std::isfinite(beam_width_along_rad))
+    return fmt("beam_width_along_rad", beam_width_along_rad, "finite");
+  if (!(beam_width_default_rad > 0 && beam_width_default_rad < 1))
+    return fmt("beam_width_default_rad", beam_width_default_rad, "in (0, 1)");
+  if (!non_negative(object_extent_sigma_m))
+    return fmt("object_extent_sigma_m", object_extent_sigma_m, ">= 0");
+  if (!non_negative(seabed_relief_sigma_m))
+    return fmt("seabed_relief_sigma_m", seabed_relief_sigma_m, ">= 0");
+  return std::nullopt;
+}
+
+std::optional<std::string> MissionReadOptions::check() const {
+  if (!std::isfinite(altitude_max_offset_s) || altitude_max_offset_s < 0) {
+    std::ostringstream s;
+    s << "mission.altitude_max_offset_s = " << altitude_max_offset_s << ", must be >= 0";
+    return s.str();
+  }
+  try {
+    std::regex re(detections_regex);
+  } catch (const std::regex_error& e) {
+    return "mission.detections_regex = " + detections_regex + ", not a regular expression: " + e.what();
+  }
+  return model.check();
+}
+
+posegraph::LandmarkSighting sidescan_sighting(double r, double bearing_rad, double h, double altitude_sigma_m,
+                                              const Eigen::Quaterniond& q_world_body,
+                                              const geo::Pose3& T_body_sonar,
+                                              const SidescanSightingModel& m) {
+  auto fail = [](const std::string& what) { throw core::InputError("sighting", std::nullopt, what); };
+  if (!std::isfinite(r) || !std::isfinite(bearing_rad) || !std::isfinite(h) ||
+      !std::isfinite(altitude_sigma_m) || !q_world_body.coeffs().allFinite())
+    fail("side-scan detection: range, bearing, altitude or attitude not finite");
+  if (h <= 0) fail("side-scan detection: altitude " + std::to_string(h) + " m, must be > 0");
+  const int side = bearing_rad >= 0 ? 1 : -1;
+  geo::Pose3 T_world_body0;  // the vehicle's attitude at the body origin: only directions matter here
+  T_world_body0.q = q_world_body.normalized();
+  const geo::Pose3 T_world_sonar = T_world_body0 * T_body_sonar;
+  const auto p_world = georef::sidescan_point_world(T_world_sonar, h, side, r);
+  if (!p_world || r <= h)
+    fail("side-scan detection at slant range " + std::to_string(r) + " m is not beyond the altitude " +
+         std::to_string(h) + " m (water column)");
+  posegraph::LandmarkSighting out;
+  out.p_body_m = T_world_body0.q.conjugate() * *p_world;
+
+  // Level axes at the sonar: a = its boresight on the horizontal, c = across toward the side, d = down.
+  const Eigen::Vector3d boresight = T_world_sonar.rotate(Eigen::Vector3d::UnitX());
+  Eigen::Vector3d a(boresight.x(), boresight.y(), 0.0);
+  if (a.norm() < 1e-6) fail("side-scan detection: the sonar's boresight is vertical");
+  a.normalize();
+  const Eigen::Vector3d d = Eigen::Vector3d::UnitZ();
+  const Eigen::Vector3d c = side * d.cross(a);
+  const double g = std::sqrt(r * r - h * h);
+  const double beam = m.beam_width_along_rad > 0 ? m.beam_width_along_rad : m.beam_width_default_rad;
+  const double e2 = m.object_extent_sigma_m * m.object_extent_sigma_m;
+  const double var_a = beam * r * beam * r / 12.0 + e2;
+  const double spacing = std::max(0.0, m.sample_spacing_m);
+  const double var_r = spacing * spacing / 12.0 + e2;
+  const double var_h =
+      altitude_sigma_m * altitude_sigma_m + m.seabed_relief_sigma_m * m.seabed_relief_sigma_m;
+  Eigen::Matrix2d J;
+  J << r / g, -h / g, 0.0, 1.0;
+  const Eigen::Matrix2d Ccd = J * Eigen::Vector2d(var_r, var_h).asDiagonal() * J.transpose();
+  Eigen::Matrix3d C_level = Eigen::Matrix3d::Zero();
+  C_level(0, 0) = var_a;
+  C_level.bottomRightCorner<2, 2>() = Ccd;
+  Eigen::Matrix3d M;
+  M.col(0) = a;
+  M.col(1) = c;
+  M.col(2) = d;
+  const Eigen::Matrix3d R_body_world = T_world_body0.q.conjugate().toRotationMatrix();
+  const Eigen::Matrix3d C_world = M * C_level * M.transpose();
+  out.covariance = R_body_world * C_world * R_body_world.transpose();
+  out.covariance = 0.5 * (out.covariance + out.covariance.transpose());
+  return out;
+}
+
+posegraph::MissionInputs read_mission_inputs(const std::string& auv_path, std::string* notes,
+                                             const MissionReadOptions& options) {
+  if (auto e = options.check()) throw core::UsageError(*e);
+  const std::regex detections_re(options.detections_regex);
+  std::vector<std::pair<std::string, Detections>> detections;  // (topic, message)
+  std::vector<Tracks> tracks;
+  std::vector<Altitude> altitudes;
+  std::map<std::string, PingTrack> pings;  // by topic
   // Metadata may come after the messages (an unindexed file has it at the end): keep the parsed
   // messages and convert them once everything is read.
   std::vector<DvlVelocity> dvls;
@@ -80,7 +218,14 @@ posegraph::MissionInputs read_mission_inputs(const std::string& auv_path, std::s
   FilteredReader reader(input, {}, true, callbacks);
   log::MessageView view;
   auto parse_or_throw = [&](google::protobuf::Message& m) {
-    if (!msg::parse(view, m))
+    bool parsed = false;
+    try {
+      parsed = msg::parse(view, m);
+    } catch (const core::InputError& e) {
+      // msg::parse names the topic; the user needs the file too.
+      throw core::InputError(auv_path, view.offset, std::string(kStage) + e.what());
+    }
+    if (!parsed)
       throw core::InputError(auv_path, view.offset,
                              std::string(kStage) + "a " + view.schema->name + " message on " +
                                  view.channel->topic + " does not parse");
@@ -96,6 +241,28 @@ posegraph::MissionInputs read_mission_inputs(const std::string& auv_path, std::s
       parse_or_throw(depths.emplace_back());
     } else if (schema == "auvkit.PositionFix") {
       parse_or_throw(fixes.emplace_back());
+    } else if (!options.sightings) {
+      continue;
+    } else if (schema == "auvkit.Detections" && std::regex_search(view.channel->topic, detections_re)) {
+      detections.emplace_back(view.channel->topic, Detections{});
+      parse_or_throw(detections.back().second);
+    } else if (schema == "auvkit.Tracks" && options.tracks) {
+      parse_or_throw(tracks.emplace_back());
+    } else if (schema == "auvkit.Altitude") {
+      parse_or_throw(altitudes.emplace_back());
+    } else if (schema == "auvkit.SidescanPing") {
+      SidescanPing ping;
+      parse_or_throw(ping);
+      PingTrack& track = pings[view.channel->topic];
+      if (ping.has_altitude_m() && std::isfinite(ping.altitude_m()) && ping.altitude_m() > 0)
+        track.altitude.push_back({ping.stamp_ns(), ping.altitude_m(), 0.0});
+      if (track.sample_spacing_m <= 0) {
+        for (const auto& ch : ping.channels()) {
+          if (ch.sample_rate_hz() > 0 && ping.sound_speed_mps() > 0)
+            track.sample_spacing_m = ping.sound_speed_mps() / (2 * ch.sample_rate_hz());
+          if (ch.beam_width_horizontal_rad() > 0) track.beam_width_along_rad = ch.beam_width_horizontal_rad();
+        }
+      }
     }
   }
   std::string note;
@@ -219,6 +386,107 @@ posegraph::MissionInputs read_mission_inputs(const std::string& auv_path, std::s
   }
   sort_by_stamp(out.fixes);
   if (no_position > 0) add_note(std::to_string(no_position) + " fixes without a position (skipped)");
+
+  // Side-scan detections -> body-frame sightings (sidescan_sighting), at each detection's source ping.
+  if (!detections.empty()) {
+    // Altitude of the altimeter with the most samples, moved to each sonar below (lever arms).
+    std::map<std::string, std::vector<ScalarSample>> by_altimeter;
+    std::map<std::string, std::string> altimeter_frame;
+    for (const auto& a : altitudes) {
+      if (!a.valid() || !std::isfinite(a.altitude_m()) || a.altitude_m() <= 0) continue;
+      by_altimeter[a.sensor()].push_back({a.stamp_ns(), a.altitude_m(), a.altitude_stddev_m()});
+      altimeter_frame[a.sensor()] = a.frame_id();
+    }
+    std::string altimeter;
+    for (auto& [name, v] : by_altimeter) {
+      sort_by_stamp(v);
+      if (altimeter.empty() || v.size() > by_altimeter[altimeter].size()) altimeter = name;
+    }
+    const std::vector<ScalarSample> no_samples;
+    const std::vector<ScalarSample>& alt = altimeter.empty() ? no_samples : by_altimeter[altimeter];
+    const Mount alt_mount = altimeter.empty() ? Mount{} : mount_for(altimeter, altimeter_frame[altimeter]);
+    for (auto& [topic, track] : pings) sort_by_stamp(track.altitude);
+
+    // Track ids: every detection a confirmed, fixed track took, by (sensor, detection id).
+    std::set<std::uint64_t> confirmed, moving;
+    for (const auto& m : tracks)
+      for (const auto& t : m.tracks()) {
+        if (t.status() == Track::STATUS_CONFIRMED) confirmed.insert(t.id());
+        if (t.motion() == Track::MOTION_MOVING) moving.insert(t.id());
+      }
+    std::map<std::pair<std::string, std::uint64_t>, std::uint64_t> track_of;
+    for (const auto& m : tracks)
+      for (const auto& t : m.tracks())
+        if (confirmed.count(t.id()) && !moving.count(t.id()))
+          for (const auto id : t.detection_ids()) track_of[{m.sensor(), id}] = t.id();
+
+    std::size_t not_sidescan = 0, no_altitude = 0, unplaced = 0, tracked = 0;
+    for (const auto& [topic, dm] : detections) {
+      if (!dm.detector().starts_with("sss.")) {
+        not_sidescan += static_cast<std::size_t>(dm.detections_size());
+        continue;
+      }
+      const Mount sonar = mount_for(dm.sensor(), "");
+      geo::Pose3 T_body_sonar;
+      T_body_sonar.q = sonar.q_body_sensor;
+      T_body_sonar.p_m = sonar.r_body_m;
+      SidescanSightingModel model = options.model;
+      const PingTrack* ping_track = nullptr;
+      if (auto it = pings.find(dm.source_topic()); it != pings.end()) {
+        ping_track = &it->second;
+        if (model.sample_spacing_m <= 0) model.sample_spacing_m = ping_track->sample_spacing_m;
+        if (model.beam_width_along_rad <= 0) model.beam_width_along_rad = ping_track->beam_width_along_rad;
+      }
+      for (const auto& d : dm.detections()) {
+        const std::uint64_t t = d.source_stamp_ns() != 0 ? d.source_stamp_ns() : dm.stamp_ns();
+        const Eigen::Quaterniond q = posegraph::attitude_at(out.attitude, t);
+        // Altitude of the sonar: the altimeter's, moved by the two lever arms' vertical difference
+        //   h_sonar = h_alt + (R r_alt)_z - (R r_sonar)_z
+        // else the ping's own bottom track.
+        std::optional<ScalarSample> h;
+        if (auto a = scalar_at(alt, t, options.altitude_max_offset_s)) {
+          h = a;
+          h->value += (q * alt_mount.r_body_m).z() - (q * sonar.r_body_m).z();
+        } else if (ping_track) {
+          h = scalar_at(ping_track->altitude, t, options.altitude_max_offset_s);
+        }
+        if (!h) {
+          ++no_altitude;
+          continue;
+        }
+        posegraph::LandmarkSighting sg;
+        try {
+          sg = sidescan_sighting(d.range_m(), d.bearing_rad(), h->value, std::max(0.0, h->sigma), q,
+                                 T_body_sonar, model);
+        } catch (const core::InputError&) {
+          ++unplaced;  // the water column or a corrupt value: counted in the notes
+          continue;
+        }
+        sg.stamp_ns = t;
+        sg.source = topic;
+        sg.detection_id = d.id();
+        sg.class_name = d.class_name();
+        if (auto it = track_of.find({dm.sensor(), d.id()}); it != track_of.end()) {
+          sg.track_id = it->second;
+          ++tracked;
+        }
+        out.sightings.push_back(sg);
+      }
+    }
+    sort_by_stamp(out.sightings);
+    if (not_sidescan > 0)
+      add_note(std::to_string(not_sidescan) + " detections of other than side-scan detectors (not read)");
+    if (no_altitude > 0)
+      add_note(std::to_string(no_altitude) +
+               " side-scan detections without an altitude (no auvkit.Altitude or ping bottom track within " +
+               std::to_string(options.altitude_max_offset_s) + " s): skipped");
+    if (unplaced > 0)
+      add_note(std::to_string(unplaced) +
+               " side-scan detections in the water column or with non-finite values: skipped");
+    if (!tracks.empty())
+      add_note(std::to_string(tracked) + " of " + std::to_string(out.sightings.size()) +
+               " sightings carry a track id");
+  }
   if (notes) *notes = note;
   return out;
 }

@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "auvkit/nav.pb.h"
+#include "auvkit/slam.pb.h"
 #include "core/error.h"
 #include "core/io.h"
 #include "core/summary.h"
@@ -24,6 +25,7 @@
 #include "tools/graph_message.h"
 #include "tools/log_io.h"
 #include "tools/log_reader.h"
+#include "tools/mission_frontends.h"
 #include "tools/mission_inputs.h"
 
 namespace auvkit::tools {
@@ -504,7 +506,13 @@ core::ToolSpec mission_spec() {
       "the "
       "dead reckoning on /nav/dead_reckoning and the solved factor graph (auvkit.PoseGraph) on /slam/graph, "
       "after "
-      "every message of the input (those three topics excepted).";
+      "every message of the input (those three topics excepted). With side-scan detections in the file "
+      "(auvkit.Detections of `detect` on --detections, and auvkit.Tracks of `track`), each detection becomes "
+      "a body-frame sighting (slant range, side, altitude, mounting); sightings are associated into "
+      "landmarks (track id, else nearest neighbour within a Mahalanobis gate widened by the dead "
+      "reckoning's drift) and each landmark seen at least --landmark-min-sightings times becomes a landmark "
+      "vertex with one observation factor per sighting; the solved landmarks go out as auvkit.LandmarkMap "
+      "on /slam/landmarks.";
   s.examples = {"slam-batch mission survey.auv -o survey-slam.auv --tum slam.tum",
                 "slam-batch mission survey.auv -o out.auv && auv-eval trajectory out.auv --topic /nav/pose"};
   s.min_inputs = 1;
@@ -529,6 +537,8 @@ core::ToolSpec mission_spec() {
       "s");
   num("dvl_sigma", "dvl-sigma", d.dvl_sigma_mps, "DVL velocity noise per axis, for samples that state none",
       "m/s");
+  num("dvl_gap_sigma", "dvl-gap-sigma", d.dvl_gap_sigma_mps,
+      "velocity error over a gap without bottom lock (the motion across it is interpolated)", "m/s");
   num("heading_random_walk", "heading-random-walk", d.heading_random_walk_rad_per_sqrt_s,
       "heading random walk added to the odometry's rotation noise", "rad/sqrt(s)");
   t.add({.key = "no_fixes",
@@ -536,6 +546,100 @@ core::ToolSpec mission_spec() {
          .type = OptionType::kBool,
          .default_value = "false",
          .help = "leave the GNSS/USBL/LBL fixes out (dead reckoning with depth and attitude only)"});
+  t.add({.key = "landmarks",
+         .flag = "landmarks",
+         .type = OptionType::kChoice,
+         .default_value = "auto",
+         .help = "landmarks from side-scan detections: auto (when the file has detections) or off",
+         .choices = {"auto", "off"}});
+  const MissionReadOptions rd;
+  t.add({.key = "detections",
+         .flag = "detections",
+         .type = OptionType::kString,
+         .default_value = rd.detections_regex,
+         .help = "auvkit.Detections topics read as landmark sightings (regex, searched)",
+         .unit = "REGEX"});
+  t.add({.key = "tracks",
+         .flag = "tracks",
+         .type = OptionType::kBool,
+         .default_value = "true",
+         .help =
+             "associate by the track ids of auvkit.Tracks (confirmed, fixed tracks) when the file has them"});
+  t.add({.key = "landmark_gate",
+         .flag = "landmark-gate",
+         .type = OptionType::kDouble,
+         .default_value = "0.99",
+         .help = "association gate: chi-square (3 dof) probability of the Mahalanobis distance",
+         .min = 1e-6,
+         .max = 1 - 1e-9});
+  num("landmark_ambiguity", "landmark-ambiguity", d.landmark_ambiguity_margin,
+      "a sighting with two landmarks in the gate within this squared Mahalanobis distance of each other is "
+      "dropped as ambiguous",
+      "");
+  num("landmark_drift", "landmark-drift", d.landmark_drift_fraction,
+      "dead-reckoning drift per metre travelled that widens the gate between a landmark's sightings", "m/m");
+  t.add({.key = "landmark_min_sightings",
+         .flag = "landmark-min-sightings",
+         .type = OptionType::kInt,
+         .default_value = std::to_string(d.landmark_min_sightings),
+         .help = "sightings a landmark needs to enter the graph",
+         .min = 1});
+  num("landmark_sigma_floor", "landmark-sigma-floor", d.landmark_sigma_floor_horizontal_m,
+      "floor on an observation's horizontal one-sigma (body x, y)", "m");
+  num("landmark_sigma_floor_vertical", "landmark-sigma-floor-vertical", d.landmark_sigma_floor_vertical_m,
+      "floor on an observation's vertical one-sigma (body z)", "m");
+  num("object_extent_sigma", "object-extent-sigma", rd.model.object_extent_sigma_m,
+      "where on the object a detection falls, one-sigma along range and along track", "m");
+  num("seabed_relief_sigma", "seabed-relief-sigma", rd.model.seabed_relief_sigma_m,
+      "flat-seabed model's altitude error on top of the altimeter's", "m");
+  t.add({.key = "landmark_loss",
+         .flag = "landmark-loss",
+         .type = OptionType::kString,
+         .default_value = "huber:2",
+         .help =
+             "robust loss of the landmark observations, KIND[:SCALE] (none, huber, cauchy, soft_l1, tukey; "
+             "scale in sigmas)"});
+  t.add({.key = "landmarks_csv",
+         .flag = "landmarks-csv",
+         .type = OptionType::kString,
+         .help = "also write the solved landmarks as CSV (id,x_m,y_m,z_m[,sigma_x_m,sigma_y_m,sigma_z_m])",
+         .unit = "FILE"});
+  const CameraFrontendOptions cd;
+  t.add({.key = "camera",
+         .flag = "camera",
+         .type = OptionType::kChoice,
+         .default_value = "auto",
+         .help = "5-DOF camera loop closures between keyframes whose images overlap: auto (when the file has "
+                 "camera images) or off",
+         .choices = {"auto", "off"}});
+  t.add({.key = "camera_topics",
+         .flag = "camera-topics",
+         .type = OptionType::kString,
+         .default_value = cd.topics,
+         .help = "foxglove.RawImage topics of the cameras (regex, searched; calibration on "
+                 "/camera/<name>/calibration)",
+         .unit = "REGEX"});
+  t.add({.key = "camera_candidates",
+         .flag = "camera-candidates",
+         .type = OptionType::kInt,
+         .default_value = std::to_string(cd.candidates_per_keyframe),
+         .help = "the k partners with the largest predicted image overlap registered per keyframe",
+         .min = 1});
+  t.add({.key = "camera_min_overlap",
+         .flag = "camera-min-overlap",
+         .type = OptionType::kDouble,
+         .default_value = "0.3",
+         .help = "predicted image overlap a pair needs to be registered (fraction of the image)",
+         .min = 0.0,
+         .max = 1.0});
+  num("camera_separation", "camera-separation", cd.min_time_separation_s,
+      "keyframes nearer in time than this are left to the odometry", "s");
+  t.add({.key = "camera_rounds",
+         .flag = "camera-rounds",
+         .type = OptionType::kInt,
+         .default_value = "3",
+         .help = "rounds of proposing, registering and solving (each at the last round's solution)",
+         .min = 1});
   t.add({.key = "max_iterations",
          .flag = "max-iterations",
          .type = OptionType::kInt,
@@ -546,7 +650,8 @@ core::ToolSpec mission_spec() {
          .flag = "covariances",
          .type = OptionType::kBool,
          .default_value = "false",
-         .help = "write each keyframe's marginal covariance into /nav/pose's pose_covariance"});
+         .help = "write each keyframe's marginal covariance into /nav/pose's pose_covariance (and each "
+                 "landmark's into /slam/landmarks)"});
   t.add({.key = "tum",
          .flag = "tum",
          .type = OptionType::kString,
@@ -575,20 +680,35 @@ core::ExitCode run_mission(core::Invocation& inv) {
   const std::string path = inv.inputs.front();
   if (path == "-") throw core::UsageError("slam-batch mission reads its input twice: give a file, not -");
   std::string notes;
-  const posegraph::MissionInputs inputs = read_mission_inputs(path, &notes);
+  MissionReadOptions ro;
+  ro.sightings = inv.options.get_string("landmarks") != "off";
+  ro.detections_regex = inv.options.get_string("detections");
+  ro.tracks = inv.options.get_bool("tracks");
+  ro.model.object_extent_sigma_m = inv.options.get_double("object_extent_sigma");
+  ro.model.seabed_relief_sigma_m = inv.options.get_double("seabed_relief_sigma");
+  const posegraph::MissionInputs inputs = read_mission_inputs(path, &notes, ro);
   summary.set("input", path);
   summary.set("dvl_samples", inputs.dvl.size());
   summary.set("attitude_samples", inputs.attitude.size());
   summary.set("depth_samples", inputs.depth.size());
   summary.set("fixes", inputs.fixes.size());
+  summary.set("sightings", inputs.sightings.size());
   if (!notes.empty() && !inv.quiet) std::cerr << inv.tool << ": " << notes << "\n";
 
   posegraph::MissionGraphOptions mo;
   mo.keyframe_distance_m = inv.options.get_double("keyframe_distance");
   mo.keyframe_max_interval_s = inv.options.get_double("keyframe_interval");
   mo.dvl_sigma_mps = inv.options.get_double("dvl_sigma");
+  mo.dvl_gap_sigma_mps = inv.options.get_double("dvl_gap_sigma");
   mo.heading_random_walk_rad_per_sqrt_s = inv.options.get_double("heading_random_walk");
   mo.use_fixes = !inv.options.get_bool("no_fixes");
+  mo.use_landmarks = ro.sightings;
+  mo.landmark_gate_probability = inv.options.get_double("landmark_gate");
+  mo.landmark_ambiguity_margin = inv.options.get_double("landmark_ambiguity");
+  mo.landmark_drift_fraction = inv.options.get_double("landmark_drift");
+  mo.landmark_min_sightings = static_cast<int>(inv.options.get_int("landmark_min_sightings"));
+  mo.landmark_sigma_floor_horizontal_m = inv.options.get_double("landmark_sigma_floor");
+  mo.landmark_sigma_floor_vertical_m = inv.options.get_double("landmark_sigma_floor_vertical");
   if (auto e = mo.check()) throw core::UsageError(*e);
   posegraph::MissionGraph mission;
   try {
@@ -599,13 +719,61 @@ core::ExitCode run_mission(core::Invocation& inv) {
   summary.set("keyframes", mission.keyframes);
   summary.set("fixes_used", mission.fixes_used);
   summary.set("fixes_skipped", mission.fixes_skipped);
+  {
+    const auto& a = mission.landmarks;
+    nlohmann::ordered_json j;
+    j["sightings"] = a.sightings;
+    j["outside_dvl_span"] = a.outside_dvl_span;
+    j["by_track"] = a.by_track;
+    j["by_gate"] = a.by_gate;
+    j["new_landmarks"] = a.new_landmarks;
+    j["ambiguous"] = a.ambiguous;
+    j["too_few_sightings"] = a.too_few_sightings;
+    j["observations"] = a.observations;
+    j["landmarks"] = a.landmarks_in_graph;
+    summary.set("landmarks", j);
+  }
 
   slam::SolverOptions so;
   so.max_iterations = static_cast<int>(inv.options.get_int("max_iterations"));
   so.covariances = inv.options.get_bool("covariances");
+  so.losses[static_cast<std::size_t>(slam::FactorType::kLandmark)] =
+      slam::parse_robust_loss(inv.options.get_string("landmark_loss"));
+  if (auto e = so.check()) throw core::UsageError(*e);
+  CameraFrontendOptions co;
+  co.enabled = inv.options.get_string("camera") != "off";
+  co.topics = inv.options.get_string("camera_topics");
+  co.candidates_per_keyframe = static_cast<int>(inv.options.get_int("camera_candidates"));
+  co.min_predicted_overlap = inv.options.get_double("camera_min_overlap");
+  co.min_time_separation_s = inv.options.get_double("camera_separation");
+  if (auto e = co.check()) throw core::UsageError(*e);
   slam::SolveReport report;
   try {
-    report = slam::optimize(mission.graph, so);
+    // The front ends pair keyframes at the navigation's solution; the constraints they add are solved
+    // again from there.
+    slam::SolverOptions first = so;
+    first.covariances = false;
+    report = slam::optimize(mission.graph, co.enabled ? first : so);
+    if (co.enabled) {
+      // Rounds of register-then-solve: each solve moves the keyframes, bringing other overlapping pairs
+      // into view; each pair is tried once.
+      FrontendReport fr;
+      KeyPairs tried;
+      for (int round = 0; round < inv.options.get_int("camera_rounds"); ++round) {
+        const FrontendReport r = add_camera_constraints(path, mission.graph, co, &tried);
+        fr += r;
+        if (r.camera_accepted == 0) break;
+        report = slam::optimize(mission.graph, first);
+      }
+      nlohmann::ordered_json j;
+      j["frames"] = fr.camera_frames;
+      j["candidates"] = fr.camera_candidates;
+      j["accepted"] = fr.camera_accepted;
+      j["rejected"] = fr.camera_rejections;
+      j["seconds"] = fr.camera_seconds;
+      summary.set("camera", j);
+      if (so.covariances) report = slam::optimize(mission.graph, so);
+    }
   } catch (const core::InputError& e) {
     rethrow_naming(e, path);
   }
@@ -619,6 +787,7 @@ core::ExitCode run_mission(core::Invocation& inv) {
   const std::string pose_topic = "/nav/pose";
   const std::string dr_topic = "/nav/dead_reckoning";
   const std::string graph_topic = "/slam/graph";
+  const std::string landmarks_topic = "/slam/landmarks";
   LogOutput out(inv, writer_options(inv.options));
   {
     LogInput in(path);
@@ -629,8 +798,8 @@ core::ExitCode run_mission(core::Invocation& inv) {
                            }});
     log::MessageView m;
     while (reader.next(m)) {
-      if (m.channel &&
-          (m.channel->topic == pose_topic || m.channel->topic == dr_topic || m.channel->topic == graph_topic))
+      if (m.channel && (m.channel->topic == pose_topic || m.channel->topic == dr_topic ||
+                        m.channel->topic == graph_topic || m.channel->topic == landmarks_topic))
         continue;
       out.write(m);
     }
@@ -660,9 +829,39 @@ core::ExitCode run_mission(core::Invocation& inv) {
   const uint64_t last = poses.empty() ? 0 : poses.back().stamp_ns.value_or(0);
   writer.write(writer.channel<auvkit::PoseGraph>(graph_topic), last, last,
                to_graph_message(mission.graph, report, last));
+  // The solved landmarks, once, stamped with the last keyframe (ids = their graph keys).
+  if (!mission.landmark_info.empty()) {
+    LandmarkMap map;
+    map.set_stamp_ns(last);
+    map.set_frame_id("world");
+    map.set_sensor("slam");
+    const auto& lms = mission.graph.landmarks();
+    for (std::size_t i = 0; i < lms.size(); ++i) {
+      const auto& info = mission.landmark_info[i];
+      auto* l = map.add_landmarks();
+      l->set_id(static_cast<uint64_t>(lms[i].id));
+      l->set_class_name(info.class_name);
+      l->mutable_position_m()->set_x(lms[i].p_world_m.x());
+      l->mutable_position_m()->set_y(lms[i].p_world_m.y());
+      l->mutable_position_m()->set_z(lms[i].p_world_m.z());
+      if (i < report.landmark_covariances.size()) {
+        const Eigen::Matrix3d& c = report.landmark_covariances[i].covariance;
+        for (int r = 0; r < 3; ++r)
+          for (int k = 0; k < 3; ++k) l->add_covariance(c(r, k));
+      }
+      l->set_observation_count(static_cast<uint32_t>(info.sightings));
+      l->set_first_seen_ns(info.first_seen_ns);
+      l->set_last_seen_ns(info.last_seen_ns);
+      l->set_track_id(info.track_id.value_or(0));
+    }
+    writer.write(writer.channel<LandmarkMap>(landmarks_topic), last, last, map);
+  }
+  if (inv.options.has("landmarks_csv"))
+    write_text(inv.options.get_string("landmarks_csv"), landmarks_csv(mission.graph, report));
   if (inv.options.has("tum"))
     posegraph::write_tum(mission.graph, std::filesystem::path(inv.options.get_string("tum")));
   summary.set("poses_written", poses.size());
+  summary.set("landmarks_written", mission.graph.landmarks().size());
   summary.set("dead_reckoning_written", mission.dead_reckoning.size());
   out.finish(summary);
   return core::report(inv, summary, /*data_on_stdout=*/inv.output == "-");

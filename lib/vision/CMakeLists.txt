@@ -2,13 +2,27 @@
 # SIFT, pose-constrained correspondence search, homography versus essential-matrix model selection and
 # two-view bundle adjustment giving the 5-DOF camera constraint with its covariance.
 # HEAVY (OpenCV features2d/calib3d, Ceres): one heavy dependency per .cpp, none in a public header.
-set(VISION_SOURCES)
-if(VISION_SOURCES)
-  auvkit_add_module(vision KIND HEAVY
-    SOURCES ${VISION_SOURCES}
-    DEPS Eigen3::Eigen auvkit::core auvkit::geo auvkit::posegraph)
-endif()
+find_package(OpenCV REQUIRED COMPONENTS core imgproc features2d calib3d)
+find_package(Ceres 2.1 REQUIRED)
+
+set(VISION_SOURCES
+  camera_model.cpp
+  features.cpp
+  registration.cpp
+  two_view.cpp
+  two_view_ba.cpp)
+auvkit_add_module(vision KIND HEAVY
+  SOURCES ${VISION_SOURCES}
+  DEPS Eigen3::Eigen auvkit::core auvkit::geo auvkit::posegraph
+  PRIVATE_DEPS opencv_core opencv_imgproc opencv_features2d opencv_calib3d Ceres::ceres)
 
 if(AUVKIT_BUILD_TESTS)
-  # vision tests
+  # Synthetic geometry: camera model against OpenCV, GRIC model selection, bundle adjustment covariance.
+  auvkit_add_test(vision_geometry_tests
+    SOURCES tests/geometry_test.cpp
+    DEPS auvkit::vision opencv_core opencv_calib3d)
+  # The pipeline on rendered views of a textured plane (OpenCV renders them, independently of the code).
+  auvkit_add_test(vision_registration_tests
+    SOURCES tests/registration_test.cpp
+    DEPS auvkit::vision auvkit::geo opencv_core opencv_calib3d)
 endif()

@@ -3,12 +3,14 @@
 // then GNC, PCM and PCM followed by GNC decide, and the decisions are scored against the injected set.
 // Positive = "rejected". The table in docs/slam/outliers.md comes from
 //   AUVKIT_OUTLIER_TABLE=1 build/lib/slam/slam_outlier_tests --gtest_filter='*Table'
+// (AUVKIT_OUTLIER_TABLE=sphere measures only the graphs whose name contains "sphere").
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <set>
+#include <string>
 
 #include "posegraph/graph_io.h"
 #include "posegraph/initialization.h"
@@ -96,7 +98,10 @@ TEST(LoopClosureOutliers, PcmThenGncOnTheRingWith50Outliers) {
 }
 
 TEST(LoopClosureOutliers, Table) {
-  if (!std::getenv("AUVKIT_OUTLIER_TABLE")) GTEST_SKIP() << "set AUVKIT_OUTLIER_TABLE=1 to measure the table";
+  const char* table = std::getenv("AUVKIT_OUTLIER_TABLE");
+  if (!table) GTEST_SKIP() << "set AUVKIT_OUTLIER_TABLE=1 to measure the table";
+  // Any value but 1 keeps only the graphs whose name contains it (AUVKIT_OUTLIER_TABLE=sphere).
+  const std::string only = std::string(table) == "1" ? "" : table;
   const std::vector<std::pair<const char*, const char*>> graphs = {
       {"ring", "posegraph/vertigo/ring/originalDataset_ring.g2o"},
       {"ringCity", "posegraph/vertigo/ringCity/originalDataset_ringCity.g2o"},
@@ -108,7 +113,7 @@ TEST(LoopClosureOutliers, Table) {
   std::printf("|---|---|---|---|---|---|---|---|---|\n");
   for (const auto& [name, relative] : graphs) {
     const auto path = testing::shared_data(relative);
-    if (!std::filesystem::exists(path)) continue;
+    if (!std::filesystem::exists(path) || std::string(name).find(only) == std::string::npos) continue;
     for (std::size_t count : {10, 50, 100}) {
       PoseGraph g = posegraph::read_graph(path);
       const auto injected = posegraph::inject_outlier_loop_closures(g, count, 1000 + count);

@@ -14,6 +14,8 @@
 #include "auvkit/sonar.pb.h"
 #include "auvkit/truth.pb.h"
 #include "core/io.h"
+#include "foxglove/CameraCalibration.pb.h"
+#include "foxglove/RawImage.pb.h"
 #include "log/indexed_reader.h"
 #include "msg/proto_io.h"
 #include "testing/read_topic.h"
@@ -190,7 +192,9 @@ TEST(AuvSim, EverySampleScenarioRuns) {
       {"lawnmower_sidescan", {"/sonar/sss/sss", "/nav/dvl", "/truth/objects"}},
       {"fls_transit",
        {"/sonar/fls/fls", "/sonar/profile/obstacle", "/sonar/profile/sbes", "/truth/seen/sonar/fls/fls"}},
-      {"hull_inspection", {"/sonar/profile/profiler", "/sonar/fls/fls", "/truth/mesh", "/nav/dvl"}},
+      {"hull_inspection",
+       {"/sonar/profile/profiler", "/sonar/fls/fls", "/truth/mesh", "/nav/dvl", "/camera/camera/raw",
+        "/camera/camera/calibration"}},
       {"stern_box", {"/sonar/fls/fls", "/truth/mesh"}},
   };
   for (const auto& [name, topics] : expected) {
@@ -216,6 +220,32 @@ TEST(AuvSim, DvlLocksOnTheHullDuringTheHullInspection) {
   }
   EXPECT_EQ(total, 101);
   EXPECT_GT(hull, 90);  // facing the hull at 1.5 m from the first strip's start
+}
+
+TEST(AuvSim, CameraSeesTheHullPlatesDuringTheHullInspection) {
+  testing::TempDir dir;
+  ASSERT_EQ(run_command(sim() + " " + shell_quote(scenario("hull_inspection")) + " --duration 10 -q -o " +
+                        shell_quote((dir / "hull.auv").string()))
+                .exit_code,
+            0);
+  const auto images = read_topic<foxglove::RawImage>(dir / "hull.auv", "/camera/camera/raw");
+  const auto calibrations =
+      read_topic<foxglove::CameraCalibration>(dir / "hull.auv", "/camera/camera/calibration");
+  ASSERT_EQ(images.size(), 11u);  // 1 Hz over [0, 10] s
+  ASSERT_EQ(calibrations.size(), images.size());
+  for (std::size_t i = 0; i < images.size(); ++i) {
+    const auto& im = images[i];
+    ASSERT_EQ(im.width(), 240u);  // the scenario's portrait 240 x 320
+    ASSERT_EQ(im.height(), 320u);
+    ASSERT_EQ(im.data().size(), 240u * 320u);
+    double sum = 0;
+    for (unsigned char c : im.data()) sum += c;
+    // Open water would be about 7 counts (docs/sim/camera.md); lamp-lit plate at ~1.4 m is ~100.
+    EXPECT_GT(sum / im.data().size(), 40.0) << "frame " << i;
+    EXPECT_EQ(calibrations[i].timestamp().seconds(), im.timestamp().seconds());
+    ASSERT_EQ(calibrations[i].k_size(), 9);
+    EXPECT_EQ(calibrations[i].k(0), 205.0);  // fx from the scenario
+  }
 }
 
 TEST(AuvSim, BadScenariosAreRefusedNamingFileAndPath) {
@@ -261,7 +291,8 @@ TEST(AuvSim, ListsTheSensorTypesAndDocumentsEveryOptionAndType) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto types = nlohmann::json::parse(r.out);
   std::string docs;
-  for (const char* f : {"docs/tools/auv-sim.md", "docs/sim/nav-sensors.md", "docs/sim/sonar.md"})
+  for (const char* f :
+       {"docs/tools/auv-sim.md", "docs/sim/nav-sensors.md", "docs/sim/sonar.md", "docs/sim/camera.md"})
     docs += slurp(testing::source_dir() / f);
   std::vector<std::string> names;
   for (const auto& t : types) {
@@ -269,7 +300,7 @@ TEST(AuvSim, ListsTheSensorTypesAndDocumentsEveryOptionAndType) {
     EXPECT_NE(docs.find("`" + names.back() + "`"), std::string::npos) << names.back() << " is not documented";
   }
   for (const char* t : {"dvl", "imu", "ahrs", "depth", "altimeter", "gnss", "usbl", "lbl", "fls", "sidescan",
-                        "profiler", "echosounder", "obstacle"}) {
+                        "profiler", "echosounder", "obstacle", "camera"}) {
     EXPECT_NE(std::find(names.begin(), names.end(), t), names.end()) << t;
   }
   const std::string tool_doc = slurp(testing::source_dir() / "docs/tools/auv-sim.md");

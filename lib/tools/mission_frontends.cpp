@@ -1,0 +1,306 @@
+#include "tools/mission_frontends.h"
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <regex>
+#include <utility>
+#include <vector>
+
+#include "auvkit/nav.pb.h"
+#include "core/error.h"
+#include "foxglove/CameraCalibration.pb.h"
+#include "foxglove/RawImage.pb.h"
+#include "geo/rotation.h"
+#include "msg/metadata.h"
+#include "msg/proto_io.h"
+#include "tools/log_io.h"
+#include "tools/log_reader.h"
+
+namespace auvkit::tools {
+namespace {
+
+constexpr const char* kStage = "camera front end: ";
+
+std::uint64_t stamp_of(const google::protobuf::Timestamp& t) {
+  return static_cast<std::uint64_t>(t.seconds()) * 1000000000ULL + static_cast<std::uint64_t>(t.nanos());
+}
+
+double seconds_between(std::uint64_t a, std::uint64_t b) {
+  return a >= b ? static_cast<double>(a - b) * 1e-9 : static_cast<double>(b - a) * 1e-9;
+}
+
+// One image per keyframe (the nearest in time), kept only while it is the nearest seen so far.
+struct KeyframeImage {
+  std::uint64_t stamp_ns = 0;
+  double offset_s = 1e300;
+  foxglove::RawImage image;
+};
+
+struct CameraStream {
+  std::string sensor;
+  std::vector<KeyframeImage> frames;  // per graph pose slot
+};
+
+// "/camera/<name>/raw" and "/camera/<name>/calibration" belong to "/camera/<name>".
+std::string camera_base(const std::string& topic, std::string_view suffix) {
+  return topic.ends_with(suffix) ? topic.substr(0, topic.size() - suffix.size()) : topic;
+}
+
+// The DVL's range to its lock target near each keyframe (altitude_m: along the DVL's z axis).
+struct RangeSample {
+  std::uint64_t stamp_ns = 0;
+  double range_m = 0.0;
+};
+
+double nearest_range(const std::vector<RangeSample>& ranges, std::uint64_t t, double fallback_m) {
+  if (ranges.empty()) return fallback_m;
+  auto it = std::lower_bound(ranges.begin(), ranges.end(), t,
+                             [](const RangeSample& r, std::uint64_t x) { return r.stamp_ns < x; });
+  if (it == ranges.end()) return ranges.back().range_m;
+  if (it != ranges.begin() && seconds_between((it - 1)->stamp_ns, t) < seconds_between(it->stamp_ns, t)) --it;
+  return seconds_between(it->stamp_ns, t) < 5.0 ? it->range_m : fallback_m;
+}
+
+// Fraction of image i's pixels whose scene point (at depth_i along i's optical axis) image j sees too.
+double predicted_overlap(const vision::PinholeCamera& camera, const geo::Pose3& T_ci_cj, double depth_i_m) {
+  const geo::Pose3 T_cj_ci = T_ci_cj.inverse();
+  int seen = 0, total = 0;
+  constexpr int kSamples = 8;
+  for (int a = 0; a < kSamples; ++a) {
+    for (int b = 0; b < kSamples; ++b) {
+      const Eigen::Vector2d pixel((a + 0.5) * camera.width / kSamples, (b + 0.5) * camera.height / kSamples);
+      const Eigen::Vector3d ray = camera.unproject(pixel);
+      if (ray.z() <= 1e-6) continue;
+      ++total;
+      const Eigen::Vector3d p_ci = ray * (depth_i_m / ray.z());
+      const auto uv = camera.project(T_cj_ci.q * p_ci + T_cj_ci.p_m);
+      if (uv && camera.contains(*uv)) ++seen;
+    }
+  }
+  return total > 0 ? static_cast<double>(seen) / total : 0.0;
+}
+
+vision::GreyImageView view_of(const foxglove::RawImage& image) {
+  return {static_cast<int>(image.width()), static_cast<int>(image.height()), image.step(),
+          reinterpret_cast<const std::uint8_t*>(image.data().data())};
+}
+
+}  // namespace
+
+std::optional<std::string> CameraFrontendOptions::check() const {
+  if (!(max_frame_offset_s > 0)) return "camera.max_frame_offset_s must be > 0";
+  if (candidates_per_keyframe < 1) return "camera.candidates_per_keyframe must be >= 1";
+  if (!(min_predicted_overlap >= 0 && min_predicted_overlap <= 1))
+    return "camera.min_predicted_overlap must be in [0, 1]";
+  if (!(min_time_separation_s >= 0)) return "camera.min_time_separation_s must be >= 0";
+  if (!(scene_depth_m >= 0)) return "camera.scene_depth_m must be >= 0";
+  if (!(prior_sigma_per_m >= 0) || !(prior_sigma_floor_m > 0) || !(prior_rotation_sigma_rad > 0))
+    return "camera prior sigmas must be positive";
+  try {
+    std::regex re(topics);
+  } catch (const std::regex_error&) {
+    return "camera.topics = '" + topics + "' is not a regular expression";
+  }
+  return registration.check();
+}
+
+FrontendReport& operator+=(FrontendReport& total, const FrontendReport& round) {
+  total.camera_frames = std::max(total.camera_frames, round.camera_frames);
+  total.camera_candidates += round.camera_candidates;
+  total.camera_accepted += round.camera_accepted;
+  for (const auto& [why, n] : round.camera_rejections) total.camera_rejections[why] += n;
+  total.camera_seconds += round.camera_seconds;
+  return total;
+}
+
+FrontendReport add_camera_constraints(const std::string& auv_path, posegraph::PoseGraph& graph,
+                                      const CameraFrontendOptions& options, KeyPairs* tried) {
+  if (auto e = options.check()) throw core::UsageError(*e);
+  FrontendReport report;
+  if (!options.enabled) return report;
+  const auto& poses = graph.poses();
+  std::vector<std::pair<std::uint64_t, std::size_t>> keyframes;  // (stamp, slot), by stamp
+  for (std::size_t s = 0; s < poses.size(); ++s)
+    if (poses[s].stamp_ns) keyframes.emplace_back(*poses[s].stamp_ns, s);
+  std::sort(keyframes.begin(), keyframes.end());
+  if (keyframes.size() < 2) return report;
+
+  const std::regex topics_re(options.topics);
+  std::map<std::string, CameraStream> streams;                // by image topic
+  std::map<std::string, vision::PinholeCamera> calibrations;  // by camera_base()
+  std::map<std::string, msg::SensorMounting> mountings;
+  std::vector<RangeSample> ranges;
+  LogInput input(auv_path);
+  FilteredReader::Callbacks callbacks;
+  callbacks.metadata = [&](const log::Metadata& record) {
+    if (record.name.starts_with(msg::kMountingRecordPrefix)) {
+      const auto m = msg::SensorMounting::from_metadata(record.name, record.metadata);
+      mountings[m.sensor] = m;
+    }
+  };
+  FilteredReader reader(input, {}, true, callbacks);
+  log::MessageView view;
+  auto parse_or_throw = [&](google::protobuf::Message& m) {
+    if (!msg::parse(view, m))
+      throw core::InputError(auv_path, view.offset,
+                             std::string(kStage) + "a " + view.schema->name + " message on " +
+                                 view.channel->topic + " does not parse");
+  };
+  while (reader.next(view)) {
+    if (!view.schema || !view.channel) continue;
+    const std::string& topic = view.channel->topic;
+    const std::string_view schema = view.schema->name;
+    if (schema == "auvkit.DvlVelocity") {
+      DvlVelocity dvl;
+      parse_or_throw(dvl);
+      if (dvl.has_altitude_m() && std::isfinite(dvl.altitude_m()) && dvl.altitude_m() > 0)
+        ranges.push_back({dvl.stamp_ns(), dvl.altitude_m()});
+    } else if (schema == "foxglove.CameraCalibration" && topic.ends_with("/calibration")) {
+      const std::string base = camera_base(topic, "/calibration");
+      if (calibrations.contains(base)) continue;  // the first one; a camera's intrinsics do not change
+      foxglove::CameraCalibration calibration;
+      parse_or_throw(calibration);
+      try {
+        calibrations[base] = vision::PinholeCamera::from_calibration(
+            static_cast<int>(calibration.width()), static_cast<int>(calibration.height()),
+            {calibration.k().data(), static_cast<std::size_t>(calibration.k_size())},
+            {calibration.d().data(), static_cast<std::size_t>(calibration.d_size())});
+      } catch (const core::UsageError& e) {
+        throw core::InputError(auv_path, view.offset, std::string(kStage) + topic + ": " + e.what());
+      }
+    } else if (schema == "foxglove.RawImage" && std::regex_search(topic, topics_re)) {
+      CameraStream& stream = streams[topic];
+      if (stream.frames.empty()) stream.frames.resize(poses.size());
+      foxglove::RawImage image;
+      parse_or_throw(image);
+      const std::uint64_t t = stamp_of(image.timestamp());
+      auto it = std::lower_bound(keyframes.begin(), keyframes.end(), std::make_pair(t, std::size_t{0}));
+      for (auto c : {it, it == keyframes.begin() ? it : it - 1}) {
+        if (c == keyframes.end()) continue;
+        const double offset = seconds_between(c->first, t);
+        KeyframeImage& slot = stream.frames[c->second];
+        if (offset <= options.max_frame_offset_s && offset < slot.offset_s) {
+          if (image.encoding() != "mono8" || image.step() < image.width() ||
+              image.data().size() < static_cast<std::size_t>(image.step()) * image.height())
+            throw core::InputError(
+                auv_path, view.offset,
+                std::string(kStage) + topic + ": image is not mono8 of step x height bytes");
+          slot = {t, offset, image};
+        }
+      }
+      if (stream.sensor.empty()) stream.sensor = image.frame_id();
+    }
+  }
+  // A damaged file keeps the images before the damage; the caller reports the damage (it read the same file).
+
+  const auto start = std::chrono::steady_clock::now();
+  for (auto& [topic, stream] : streams) {
+    if (stream.frames.empty()) continue;
+    const std::string base = camera_base(topic, "/raw");
+    const auto calibration = calibrations.find(base);
+    if (calibration == calibrations.end())
+      throw core::InputError(auv_path, 0,
+                             std::string(kStage) + topic + " has images but no " + base +
+                                 "/calibration (foxglove.CameraCalibration)");
+    const auto mount_it = mountings.find(stream.sensor);
+    if (mount_it == mountings.end())
+      throw core::InputError(auv_path, 0,
+                             std::string(kStage) + topic + ": no auvkit.mounting." + stream.sensor +
+                                 " record (the camera's pose on the vehicle)");
+    const msg::SensorMounting& m = mount_it->second;
+    geo::SensorMounting mounting;
+    mounting.sensor = m.sensor;
+    mounting.lever_arm_body_m = Eigen::Vector3d(m.x_m, m.y_m, m.z_m);
+    mounting.q_body_sensor = geo::from_roll_pitch_yaw(m.roll_rad, m.pitch_rad, m.yaw_rad);
+    const geo::Pose3 T_body_camera = mounting.T_body_sensor();
+    const vision::PinholeCamera& camera = calibration->second;
+    // SIFT once per keyframe, on first use (a keyframe is registered against several partners).
+    std::map<std::size_t, vision::Features> features;
+    auto features_of = [&](std::size_t slot) -> const vision::Features& {
+      auto it = features.find(slot);
+      if (it == features.end())
+        it = features
+                 .emplace(slot, vision::extract_features(view_of(stream.frames[slot].image),
+                                                         options.registration.features))
+                 .first;
+      return it->second;
+    };
+
+    // Distance travelled along the keyframes, for the prior's drift.
+    std::vector<double> travelled(keyframes.size(), 0.0);
+    for (std::size_t k = 1; k < keyframes.size(); ++k)
+      travelled[k] = travelled[k - 1] + (poses[keyframes[k].second].T_world_body.p_m -
+                                         poses[keyframes[k - 1].second].T_world_body.p_m)
+                                            .norm();
+    for (std::size_t a = 0; a < keyframes.size(); ++a) {
+      const foxglove::RawImage& image = stream.frames[keyframes[a].second].image;
+      if (image.data().empty()) continue;
+      if (static_cast<int>(image.width()) != camera.width ||
+          static_cast<int>(image.height()) != camera.height)
+        throw core::InputError(auv_path, 0,
+                               std::string(kStage) + topic + ": a " + std::to_string(image.width()) + " x " +
+                                   std::to_string(image.height()) + " image, but " + base +
+                                   "/calibration is " + std::to_string(camera.width) + " x " +
+                                   std::to_string(camera.height));
+      ++report.camera_frames;
+    }
+
+    for (std::size_t a = 0; a < keyframes.size(); ++a) {
+      const std::size_t slot_a = keyframes[a].second;
+      const KeyframeImage& frame_a = stream.frames[slot_a];
+      if (frame_a.image.data().empty()) continue;
+      const geo::Pose3 T_world_ca = poses[slot_a].T_world_body * T_body_camera;
+      const double depth_a =
+          options.scene_depth_m > 0 ? options.scene_depth_m : nearest_range(ranges, frame_a.stamp_ns, 2.0);
+      std::vector<std::pair<double, std::size_t>>
+          partners;  // (overlap, keyframe index), later keyframes only
+      for (std::size_t b = a + 1; b < keyframes.size(); ++b) {
+        const std::size_t slot_b = keyframes[b].second;
+        if (stream.frames[slot_b].image.data().empty()) continue;
+        if (seconds_between(keyframes[a].first, keyframes[b].first) < options.min_time_separation_s) continue;
+        if (tried && tried->contains({poses[slot_a].id, poses[slot_b].id})) continue;
+        const geo::Pose3 T_world_cb = poses[slot_b].T_world_body * T_body_camera;
+        const double overlap = predicted_overlap(camera, T_world_ca.inverse() * T_world_cb, depth_a);
+        if (overlap >= options.min_predicted_overlap) partners.emplace_back(overlap, b);
+      }
+      std::sort(partners.begin(), partners.end(), std::greater<>());
+      if (partners.size() > static_cast<std::size_t>(options.candidates_per_keyframe))
+        partners.resize(static_cast<std::size_t>(options.candidates_per_keyframe));
+
+      for (const auto& [overlap, b] : partners) {
+        const std::size_t slot_b = keyframes[b].second;
+        vision::RelativePosePrior prior;
+        prior.T_from_to = geo::relative(poses[slot_a].T_world_body, poses[slot_b].T_world_body);
+        const double sigma_p =
+            options.prior_sigma_floor_m + options.prior_sigma_per_m * (travelled[b] - travelled[a]);
+        prior.covariance.setZero();
+        prior.covariance.topLeftCorner<3, 3>().diagonal().setConstant(sigma_p * sigma_p);
+        prior.covariance.bottomRightCorner<3, 3>().diagonal().setConstant(options.prior_rotation_sigma_rad *
+                                                                          options.prior_rotation_sigma_rad);
+        vision::RegistrationOptions registration = options.registration;
+        if (registration.matching.max_depth_m <= 0) registration.matching.max_depth_m = 3.0 * depth_a;
+        ++report.camera_candidates;
+        if (tried) tried->insert({poses[slot_a].id, poses[slot_b].id});
+        const auto result = vision::register_features(features_of(slot_a), features_of(slot_b), camera,
+                                                      mounting, prior, registration);
+        if (!result.accepted()) {
+          ++report.camera_rejections[vision::to_string(result.status)];
+          continue;
+        }
+        posegraph::CameraFactor factor = *result.factor;
+        factor.from = poses[slot_a].id;
+        factor.to = poses[slot_b].id;
+        factor.kind = posegraph::EdgeKind::kLoopClosure;
+        factor.source = {topic + " " + std::to_string(factor.from) + "->" + std::to_string(factor.to), 0};
+        graph.camera_constraints.push_back(factor);
+        ++report.camera_accepted;
+      }
+    }
+  }
+  report.camera_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return report;
+}
+
+}  // namespace auvkit::tools

@@ -1,0 +1,152 @@
+// Camera loop closures on the simulated hull inspection (data-samples/scenarios/hull_inspection.json):
+// auv-sim renders the hull camera, the navigation graph is solved, add_camera_constraints pairs keyframes by
+// predicted image overlap and registers them (lib/vision), and the solve with the constraints is scored
+// against the simulator's /truth/pose beside the navigation-only solve (docs/slam/missions.md).
+#include "tools/mission_frontends.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <nlohmann/json.hpp>
+
+#include "core/error.h"
+#include "core/summary.h"
+#include "eval/trajectory.h"
+#include "posegraph/mission_graph.h"
+#include "slam/solver.h"
+#include "testing/testing.h"
+#include "tools/auv_eval.h"
+#include "tools/mission_inputs.h"
+
+namespace auvkit::tools {
+namespace {
+
+std::string tool(const std::string& name) { return testing::shell_quote(testing::tool_path(name)); }
+
+// The hull scenario without the sensors this test does not read (FLS, profiler, IMU), written to dir.
+std::filesystem::path camera_scenario(const testing::TempDir& dir) {
+  std::ifstream file(testing::source_dir() / "data-samples/scenarios/hull_inspection.json");
+  auto j = nlohmann::json::parse(file, nullptr, true, /*ignore_comments=*/true);
+  nlohmann::json sensors = nlohmann::json::array();
+  for (const auto& s : j["sensors"]) {
+    const std::string type = s["type"];
+    if (type == "fls" || type == "profiler" || type == "imu") continue;
+    sensors.push_back(s);
+  }
+  j["sensors"] = sensors;
+  const auto path = dir / "hull_camera.json";
+  std::ofstream(path) << j.dump(2);
+  return path;
+}
+
+eval::Trajectory keyframes_of(const posegraph::PoseGraph& graph) {
+  eval::Trajectory t;
+  for (const auto& v : graph.poses()) t.push_back({*v.stamp_ns, v.T_world_body});
+  return t;
+}
+
+TEST(CameraFrontendOptions, DefaultsValidateAndBadValuesAreNamed) {
+  EXPECT_EQ(CameraFrontendOptions{}.check(), std::nullopt);
+  CameraFrontendOptions o;
+  o.candidates_per_keyframe = 0;
+  EXPECT_EQ(o.check().value_or(""), "camera.candidates_per_keyframe must be >= 1");
+  o = {};
+  o.topics = "[";
+  EXPECT_NE(o.check().value_or("").find("not a regular expression"), std::string::npos);
+}
+
+TEST(CameraFrontend, HullInspectionCameraConstraintsAgreeWithTheTruth) {
+  testing::TempDir dir;
+  std::filesystem::path auv = dir / "hull.auv";
+  const auto r =
+      testing::run_command(tool("auv-sim") + " " + testing::shell_quote(camera_scenario(dir).string()) +
+                           " -q -o " + testing::shell_quote(auv.string()));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+
+  posegraph::MissionGraphOptions mo;
+  mo.keyframe_max_interval_s = 4.0;  // about 1.2 m along a strip at 0.3 m/s: consecutive images overlap
+  auto mg = posegraph::build_mission_graph(read_mission_inputs(auv.string()), mo);
+  auto nav = slam::optimize(mg.graph);
+  ASSERT_TRUE(nav.converged) << nav.termination;
+  core::RunSummary read_summary("test");
+  const eval::Trajectory truth = read_trajectory(auv.string(), "/truth/pose", read_summary);
+  // Without absolute fixes the start position and the heading are a gauge nothing observes (the AHRS's
+  // constant heading bias turns the whole track): the ATE is taken after a 4-DOF alignment (yaw and
+  // translation, docs/metrics.md). The unaligned figure is printed beside it.
+  eval::TrajectoryEvalOptions eo, unaligned;
+  eo.alignment = eval::Alignment::kFourDof;
+  unaligned.alignment = eval::Alignment::kNone;
+  const auto ate_nav = eval::evaluate_trajectory(keyframes_of(mg.graph), truth, eo).ate;
+  const auto ate_nav_unaligned = eval::evaluate_trajectory(keyframes_of(mg.graph), truth, unaligned).ate;
+
+  // Rounds as slam-batch mission runs them: register at the current solution, solve, again.
+  FrontendReport report;
+  KeyPairs tried;
+  for (int round = 0; round < 3; ++round) {
+    const FrontendReport r = add_camera_constraints(auv.string(), mg.graph, CameraFrontendOptions{}, &tried);
+    report += r;
+    std::cout << "round " << round << ": " << r.camera_candidates << " candidates, " << r.camera_accepted
+              << " accepted\n";
+    if (r.camera_accepted == 0) break;
+    const auto solved = slam::optimize(mg.graph);
+    ASSERT_TRUE(solved.converged) << solved.termination;
+  }
+  // Every accepted constraint against the truth: its 5-DOF measurement minus the true relative pose's,
+  // as chi-square with the constraint's own information (5 dof: median 4.35 when the covariance is right).
+  std::map<posegraph::Key, geo::Pose3> true_pose;
+  {
+    const auto pairs = eval::associate(keyframes_of(mg.graph), truth, {}).pairs;
+    for (const auto& v : mg.graph.poses())
+      for (const auto& pr : pairs)
+        if (pr.stamp_ns == *v.stamp_ns) true_pose[v.id] = pr.truth;
+  }
+  std::vector<double> truth_chi2;
+  double worst_direction_deg = 0.0;
+  for (const auto& f : mg.graph.camera_constraints) {
+    if (!true_pose.contains(f.from) || !true_pose.contains(f.to)) continue;
+    const auto t = vision::five_dof_of(geo::relative(true_pose[f.from], true_pose[f.to]));
+    Eigen::Matrix<double, 5, 1> r;
+    r(0) = std::remainder(f.azimuth_rad - t.azimuth_rad, 2 * M_PI);
+    r(1) = f.elevation_rad - t.elevation_rad;
+    const Eigen::AngleAxisd d(t.q_from_to.conjugate() * f.q_from_to);
+    r.tail<3>() = d.angle() * d.axis();
+    truth_chi2.push_back(r.dot(f.information * r));
+    worst_direction_deg = std::max(worst_direction_deg, r.head<2>().norm() * 180 / M_PI);
+  }
+  std::sort(truth_chi2.begin(), truth_chi2.end());
+  if (!truth_chi2.empty())
+    std::cout << "camera constraints against the truth: chi2 median " << truth_chi2[truth_chi2.size() / 2]
+              << ", max " << truth_chi2.back() << ", worst baseline direction error " << worst_direction_deg
+              << " deg\n";
+
+  const auto ate_cam = eval::evaluate_trajectory(keyframes_of(mg.graph), truth, eo).ate;
+  const auto ate_cam_unaligned = eval::evaluate_trajectory(keyframes_of(mg.graph), truth, unaligned).ate;
+  std::cout << "keyframes " << mg.keyframes << ", camera frames " << report.camera_frames << ", candidates "
+            << report.camera_candidates << ", accepted " << report.camera_accepted << " ("
+            << report.camera_seconds << " s)\n";
+  for (const auto& [why, n] : report.camera_rejections)
+    std::cout << "  rejected " << why << ": " << n << "\n";
+  std::cout << "ATE navigation only: rmse " << ate_nav.translation_m.rmse << " m, max "
+            << ate_nav.translation_m.max << " m\nATE with camera:     rmse " << ate_cam.translation_m.rmse
+            << " m, max " << ate_cam.translation_m.max << " m\n(unaligned: navigation only "
+            << ate_nav_unaligned.translation_m.rmse << " m, with camera "
+            << ate_cam_unaligned.translation_m.rmse << " m)\n";
+  // Measured (docs/slam/missions.md): 80 of 609 pairs accepted; against the truth chi2 median 0.08, max
+  // 0.50, worst baseline direction 1.8 deg: every constraint right and its covariance conservative (a
+  // right one gives a median of 4.35). The ATE stays at the navigation's (0.82 -> 0.86 m): what is left is
+  // the transits round the hull's ends without bottom lock, where the camera sees open water.
+  EXPECT_GT(report.camera_accepted, 40u);
+  ASSERT_EQ(truth_chi2.size(), mg.graph.camera_constraints.size());
+  EXPECT_LT(truth_chi2.back(), 20.5);  // chi-square 5 dof at 99.9 %: no wrong constraint accepted
+  EXPECT_LT(worst_direction_deg, 5.0);
+  EXPECT_LT(ate_cam.translation_m.rmse, 1.15 * ate_nav.translation_m.rmse);
+  EXPECT_LT(ate_cam.translation_m.rmse, 1.5);
+}
+
+}  // namespace
+}  // namespace auvkit::tools
