@@ -17,6 +17,12 @@
 
 namespace auvkit::tools {
 
+inline vision::RegistrationOptions mission_registration_defaults() {
+  vision::RegistrationOptions o;
+  o.bundle_adjustment.pixel_sigma_px = 0.25;
+  return o;
+}
+
 struct CameraFrontendOptions {
   bool enabled = true;  // default true (a mission without a camera adds nothing)
   std::string topics =
@@ -34,7 +40,10 @@ struct CameraFrontendOptions {
   double prior_sigma_per_m = 0.05;
   double prior_sigma_floor_m = 0.1;
   double prior_rotation_sigma_rad = 0.05;
-  vision::RegistrationOptions registration;
+  // The registration; its bundle adjustment assumes 0.25 px keypoint noise here (the library's default
+  // is 1 px): SIFT localises to a fraction of a pixel (0.07 px rms on the simulated hull), and at 1 px the
+  // constraints came out about 7 times too wide in sigma (docs/slam/missions.md).
+  vision::RegistrationOptions registration = mission_registration_defaults();
 
   std::optional<std::string> check() const;
 };

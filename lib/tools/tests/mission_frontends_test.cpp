@@ -136,9 +136,9 @@ TEST(CameraFrontend, HullInspectionCameraConstraintsAgreeWithTheTruth) {
             << " m, max " << ate_cam.translation_m.max << " m\n(unaligned: navigation only "
             << ate_nav_unaligned.translation_m.rmse << " m, with camera "
             << ate_cam_unaligned.translation_m.rmse << " m)\n";
-  // Measured (docs/slam/missions.md): 80 of 609 pairs accepted; against the truth chi2 median 0.08, max
-  // 0.50, worst baseline direction 1.8 deg: every constraint right and its covariance conservative (a
-  // right one gives a median of 4.35). The ATE stays at the navigation's (0.82 -> 0.86 m): what is left is
+  // Measured (docs/slam/missions.md): 80 of 609 pairs accepted; against the truth chi2 median 1.13, max
+  // 7.35, worst baseline direction 1.8 deg: every constraint right and its covariance still conservative (a
+  // right one gives a median of 4.35). The ATE stays at the navigation's (0.82 -> 0.83 m): what is left is
   // the transits round the hull's ends without bottom lock, where the camera sees open water.
   EXPECT_GT(report.camera_accepted, 40u);
   ASSERT_EQ(truth_chi2.size(), mg.graph.camera_constraints.size());
