@@ -15,8 +15,14 @@
 #include <nlohmann/json.hpp>
 
 #include "core/error.h"
+#include "core/io.h"
 #include "core/summary.h"
 #include "eval/trajectory.h"
+#include "foxglove/CameraCalibration.pb.h"
+#include "foxglove/RawImage.pb.h"
+#include "log/writer.h"
+#include "msg/metadata.h"
+#include "msg/proto_io.h"
 #include "posegraph/mission_graph.h"
 #include "slam/solver.h"
 #include "testing/testing.h"
@@ -146,6 +152,71 @@ TEST(CameraFrontend, HullInspectionCameraConstraintsAgreeWithTheTruth) {
   EXPECT_LT(worst_direction_deg, 5.0);
   EXPECT_LT(ate_cam.translation_m.rmse, 1.15 * ate_nav.translation_m.rmse);
   EXPECT_LT(ate_cam.translation_m.rmse, 1.5);
+}
+
+// A camera stream the front end cannot use is an error naming the file and what is missing, not a silent
+// skip: images without their calibration, then a calibration without the camera's mounting record.
+TEST(CameraFrontend, MissingCalibrationOrMountingIsAnInputErrorNamingTheFile) {
+  constexpr std::uint64_t kT0 = 1'780'000'000'000'000'000ull;
+  posegraph::PoseGraph graph;
+  for (int i = 0; i < 2; ++i) {
+    posegraph::PoseVertex v;
+    v.id = static_cast<posegraph::Key>(i);
+    v.stamp_ns = kT0 + static_cast<std::uint64_t>(i) * 60'000'000'000ull;
+    v.T_world_body.p_m = Eigen::Vector3d(0.5 * i, 0, 0);
+    graph.add_pose(v);
+  }
+  testing::TempDir dir;
+  auto write = [&](const std::string& name, bool calibration, bool mounting) {
+    const std::string path = (dir / name).string();
+    auto sink = core::open_file_sink(path);
+    log::McapWriter mcap(*sink);
+    msg::ProtoWriter writer(mcap);
+    if (mounting) {
+      msg::SensorMounting m;
+      m.sensor = "cam";
+      mcap.write_metadata(m.record_name(), m.to_metadata());
+    }
+    for (const auto& v : graph.poses()) {
+      foxglove::RawImage image;
+      image.mutable_timestamp()->set_seconds(static_cast<std::int64_t>(*v.stamp_ns / 1'000'000'000ull));
+      image.mutable_timestamp()->set_nanos(static_cast<std::int32_t>(*v.stamp_ns % 1'000'000'000ull));
+      image.set_frame_id("cam");
+      image.set_width(4);
+      image.set_height(4);
+      image.set_encoding("mono8");
+      image.set_step(4);
+      image.set_data(std::string(16, '\x40'));
+      writer.write("/camera/cam/raw", *v.stamp_ns, image);
+      if (calibration) {
+        foxglove::CameraCalibration c;
+        *c.mutable_timestamp() = image.timestamp();
+        c.set_frame_id("cam");
+        c.set_width(4);
+        c.set_height(4);
+        for (double k : {3.0, 0.0, 1.5, 0.0, 3.0, 1.5, 0.0, 0.0, 1.0}) c.add_k(k);
+        writer.write("/camera/cam/calibration", *v.stamp_ns, c);
+      }
+    }
+    mcap.close();
+    sink->commit();
+    return path;
+  };
+  auto error_of = [&](const std::string& path) -> std::string {
+    try {
+      add_camera_constraints(path, graph, CameraFrontendOptions{});
+    } catch (const core::InputError& e) {
+      return e.what();
+    }
+    return "no exception";
+  };
+  const std::string no_calibration = error_of(write("no_calibration.auv", false, true));
+  EXPECT_NE(no_calibration.find("no_calibration.auv"), std::string::npos) << no_calibration;
+  EXPECT_NE(no_calibration.find("/camera/cam/calibration"), std::string::npos) << no_calibration;
+  const std::string no_mounting = error_of(write("no_mounting.auv", true, false));
+  EXPECT_NE(no_mounting.find("no_mounting.auv"), std::string::npos) << no_mounting;
+  EXPECT_NE(no_mounting.find("auvkit.mounting.cam"), std::string::npos) << no_mounting;
+  EXPECT_TRUE(graph.camera_constraints.empty());
 }
 
 }  // namespace
