@@ -33,10 +33,11 @@ foreach(target log_bench make_log read_log sim_bench decode_bench)
   set_target_properties(${target} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
 endforeach()
 
-# The side-scan thresholding detector (2 x 4096 samples a ping) and the registration features on a
-# 256 x 700 polar frame (docs/detect/sidescan.md).
+# The side-scan thresholding detector (2 x 4096 samples a ping), its median beside OpenCV's medianBlur, and
+# the registration features on a 256 x 700 polar frame (docs/detect/sidescan.md).
 add_executable(detect_sss_bench detect_sss_bench.cpp)
-target_link_libraries(detect_sss_bench PRIVATE auvkit::detect benchmark::benchmark)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc features2d calib3d)
+target_link_libraries(detect_sss_bench PRIVATE auvkit::detect opencv_imgproc benchmark::benchmark)
 target_compile_options(detect_sss_bench PRIVATE -Wall -Wextra)
 set_target_properties(detect_sss_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
 
@@ -133,4 +134,14 @@ if(TARGET auvkit::export)
   target_link_libraries(export_points_bench PRIVATE auvkit::export benchmark::benchmark)
   target_compile_options(export_points_bench PRIVATE -Wall -Wextra)
   set_target_properties(export_points_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
+endif()
+
+# Two-view camera registration beside OpenCV's SIFT + findEssentialMat + recoverPose on the rendered plane
+# of lib/vision/tests/rendered_plane.h: time and accuracy against the known poses (docs/slam/camera.md).
+if(TARGET auvkit_vision_rendered_plane)
+  add_executable(vision_bench vision_bench.cpp)
+  target_link_libraries(vision_bench PRIVATE auvkit_vision_rendered_plane opencv_features2d opencv_calib3d
+                                             benchmark::benchmark)
+  target_compile_options(vision_bench PRIVATE -Wall -Wextra)
+  set_target_properties(vision_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
 endif()

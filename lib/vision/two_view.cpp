@@ -184,34 +184,42 @@ std::vector<Match> match_constrained(const Features& from, const Features& to,
   const Eigen::MatrixXf d2 = descriptor_distances_sq(from, to);
   const float ratio_sq = static_cast<float>(options.ratio * options.ratio);
   std::vector<Match> out;
+  std::vector<float> d_row(to.size());
   for (std::size_t i = 0; i < from.size(); ++i) {
     const Eigen::Vector3d x1 = x_from[i].homogeneous();
     const Eigen::Vector3d v0 = E * x1;
     Eigen::Matrix<double, 3, 6> V;
     for (int k = 0; k < 6; ++k) V.col(k) = dE[k] * x1;
+    // g = x2^T V, so g Sigma g^T = x2^T (V Sigma V^T) x2: one 3x3 form per candidate.
+    const Eigen::Matrix3d M = V * covariance_c1 * V.transpose();
+    const double noise_1 = sigma_n * sigma_n * v0.head<2>().squaredNorm();
     const Eigen::Vector3d Rx1 = R21 * x1;
+    for (std::size_t j = 0; j < to.size(); ++j)
+      d_row[j] = d2(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j));
     int best = -1;
     float best_d = std::numeric_limits<float>::max(), second_d = best_d;
     for (std::size_t j = 0; j < to.size(); ++j) {
+      // A candidate no closer in descriptor than the second best changes neither: skip its geometry.
+      const float d = d_row[j];
+      if (!(d < second_d)) continue;
       const Eigen::Vector3d x2 = x_to[j].homogeneous();
       const double e = x2.dot(v0);
-      const Eigen::Matrix<double, 1, 6> g = x2.transpose() * V;
-      const double var = (g * covariance_c1 * g.transpose())(0, 0) +
-                         sigma_n * sigma_n * (v0.head<2>().squaredNorm() + w_to[j].head<2>().squaredNorm());
+      const double var = x2.dot(M * x2) + noise_1 + sigma_n * sigma_n * w_to[j].head<2>().squaredNorm();
       if (!(e * e <= gate_sq * var)) continue;
-      // Depths along both rays with the prior: z2 x2 = z1 R21 x1 + t21, least squares in (z1, z2).
-      Eigen::Matrix<double, 3, 2> A;
-      A.col(0) = Rx1;
-      A.col(1) = -x2;
-      const Eigen::Vector2d z = (A.transpose() * A).ldlt().solve(-A.transpose() * t21);
-      if (!(z[0] >= options.min_depth_m && z[1] >= options.min_depth_m)) continue;
-      if (options.max_depth_m > 0.0 && (z[0] > options.max_depth_m || z[1] > options.max_depth_m)) continue;
-      const float d = d2(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j));
+      // Depths along both rays with the prior: z2 x2 = z1 R21 x1 + t21, least squares in (z1, z2):
+      // the 2x2 normal equations [a b; b c] z = r, solved in closed form.
+      const double a = Rx1.squaredNorm(), b = -Rx1.dot(x2), c = x2.squaredNorm();
+      const double r0 = -Rx1.dot(t21), r1 = x2.dot(t21);
+      const double det = a * c - b * b;
+      if (!(det > 1e-12 * a * c)) continue;  // parallel rays: no depth
+      const double z1 = (c * r0 - b * r1) / det, z2 = (a * r1 - b * r0) / det;
+      if (!(z1 >= options.min_depth_m && z2 >= options.min_depth_m)) continue;
+      if (options.max_depth_m > 0.0 && (z1 > options.max_depth_m || z2 > options.max_depth_m)) continue;
       if (d < best_d) {
         second_d = best_d;
         best_d = d;
         best = static_cast<int>(j);
-      } else if (d < second_d) {
+      } else {
         second_d = d;
       }
     }
