@@ -2,12 +2,14 @@
 //   BM_SssDetect/<pings>: both sides (2 x 4096 samples) of a <pings>-ping waterfall window through the
 //     whole detector (median filter included); items = pings, so items_per_second = pings per second
 //     when every ping is processed once (goal >= 100).
-//   BM_SssMedian3: the 3 x 3 median alone on the same window.
+//   BM_SssMedian3, BM_SssMedian5: the 3 x 3 and 5 x 5 medians alone on the same window, and beside them
+//     OpenCV's cv::medianBlur called directly (BM_OpenCvMedianBlur/3, /5) on the same pixels.
 //   BM_Features: the HAUV feature extractor on a 256-beam x 700-range polar frame.
 // Run: build/bench/detect_sss_bench --benchmark_min_time=0.5s
 #include <benchmark/benchmark.h>
 
 #include <cmath>
+#include <opencv2/imgproc.hpp>
 #include <random>
 #include <vector>
 
@@ -77,6 +79,35 @@ void BM_SssMedian3(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations() * pings);
 }
 BENCHMARK(BM_SssMedian3)->Unit(benchmark::kMillisecond);
+
+// The 5 x 5 median (the detector's default) alone.
+void BM_SssMedian5(benchmark::State& state) {
+  const Image side = make_side(400, 1);
+  Image out;
+  std::vector<float> scratch;
+  for (auto _ : state) {
+    median_filter(side.view(), 5, out, scratch);
+    benchmark::DoNotOptimize(out.pixels.data());
+  }
+  state.SetItemsProcessed(state.iterations() * 400);
+}
+BENCHMARK(BM_SssMedian5)->Unit(benchmark::kMillisecond);
+
+// OpenCV's cv::medianBlur called directly on the same float image (CV_32F supports windows 3 and 5):
+// median_filter() runs it for those windows, so this shows what the wrapping costs. Before it did, the
+// same run measured auvkit's own network and per-pixel selection (docs/benchmarks.md).
+void BM_OpenCvMedianBlur(benchmark::State& state) {
+  const int window = static_cast<int>(state.range(0));
+  const Image side = make_side(400, 1);
+  const cv::Mat in(side.rows, side.cols, CV_32FC1, const_cast<float*>(side.pixels.data()));
+  cv::Mat out;
+  for (auto _ : state) {
+    cv::medianBlur(in, out, window);
+    benchmark::DoNotOptimize(out.data);
+  }
+  state.SetItemsProcessed(state.iterations() * 400);
+}
+BENCHMARK(BM_OpenCvMedianBlur)->Arg(3)->Arg(5)->Unit(benchmark::kMillisecond);
 
 void BM_Features(benchmark::State& state) {
   // 700 ranges (rows) x 256 beams (columns), kColumns.

@@ -1,7 +1,9 @@
 # Detection in sonar images (docs/detect.md): the forward-looking sonar's polar two-level threshold with
 # its data selection, the side-scan highlight/shadow detector, the boosted Haar cascade and its trainer,
-# and the registration features. Light: plain C++ and Eigen on float images (lib/detect/image.h), so
-# auv-runner runs the same code onboard; no protobuf here (the stages in lib/tools adapt messages).
+# and the registration features. Light: C++, Eigen and OpenCV imgproc (its median filter) on float images
+# (lib/detect/image.h), so auv-runner runs the same code onboard; no protobuf here (the stages in lib/tools
+# adapt messages).
+find_package(OpenCV REQUIRED COMPONENTS core imgproc)
 
 # Each part lists its own sources.
 set(DETECT_COMMON_SOURCES
@@ -24,7 +26,8 @@ auvkit_add_module(detect KIND LIGHT
     ${DETECT_FLS_SOURCES}
     ${DETECT_SSS_SOURCES}
     ${DETECT_CASCADE_SOURCES}
-  DEPS Eigen3::Eigen auvkit::core)
+  DEPS Eigen3::Eigen auvkit::core
+  PRIVATE_DEPS opencv_core opencv_imgproc)
 
 if(AUVKIT_BUILD_TESTS)
   # One test binary per part (so each builds and runs alone).

@@ -32,8 +32,9 @@ struct Mask {
 };
 
 // Median over a window x window square (window odd, 1..9; 1 copies). Borders replicate the edge pixels.
-// 3 x 3 uses the exact network of column-sorted triples (median of: max of the minima, median of the
-// medians, min of the maxima), about 20 comparisons a pixel; larger windows select per pixel (slow: for
+// 3 x 3 and 5 x 5 run OpenCV's cv::medianBlur (vectorised sorting networks; docs/benchmarks.md). Images
+// smaller than the window, and 3 x 3 there, use the exact network of column-sorted triples (median of: max
+// of the minima, median of the medians, min of the maxima); 7 x 7 and 9 x 9 select per pixel (slow: for
 // small images). `out` is resized to the input's shape and must not alias it; `scratch` is reused.
 void median_filter(const ImageView& in, int window, Image& out, std::vector<float>& scratch);
 
