@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <regex>
+#include <sstream>
 #include <utility>
 #include <vector>
 
@@ -90,14 +91,22 @@ vision::GreyImageView view_of(const foxglove::RawImage& image) {
 }  // namespace
 
 std::optional<std::string> CameraFrontendOptions::check() const {
-  if (!(max_frame_offset_s > 0)) return "camera.max_frame_offset_s must be > 0";
-  if (candidates_per_keyframe < 1) return "camera.candidates_per_keyframe must be >= 1";
+  // "camera.<name> = <value>, must be <rule>"
+  auto bad = [](const char* name, double value, const char* rule) {
+    std::ostringstream s;
+    s << "camera." << name << " = " << value << ", must be " << rule;
+    return std::optional<std::string>(s.str());
+  };
+  if (!(max_frame_offset_s > 0)) return bad("max_frame_offset_s", max_frame_offset_s, "> 0");
+  if (candidates_per_keyframe < 1) return bad("candidates_per_keyframe", candidates_per_keyframe, ">= 1");
   if (!(min_predicted_overlap >= 0 && min_predicted_overlap <= 1))
-    return "camera.min_predicted_overlap must be in [0, 1]";
-  if (!(min_time_separation_s >= 0)) return "camera.min_time_separation_s must be >= 0";
-  if (!(scene_depth_m >= 0)) return "camera.scene_depth_m must be >= 0";
-  if (!(prior_sigma_per_m >= 0) || !(prior_sigma_floor_m > 0) || !(prior_rotation_sigma_rad > 0))
-    return "camera prior sigmas must be positive";
+    return bad("min_predicted_overlap", min_predicted_overlap, "in [0, 1]");
+  if (!(min_time_separation_s >= 0)) return bad("min_time_separation_s", min_time_separation_s, ">= 0");
+  if (!(scene_depth_m >= 0)) return bad("scene_depth_m", scene_depth_m, ">= 0 (0: from the DVL)");
+  if (!(prior_sigma_per_m >= 0)) return bad("prior_sigma_per_m", prior_sigma_per_m, ">= 0");
+  if (!(prior_sigma_floor_m > 0)) return bad("prior_sigma_floor_m", prior_sigma_floor_m, "> 0");
+  if (!(prior_rotation_sigma_rad > 0))
+    return bad("prior_rotation_sigma_rad", prior_rotation_sigma_rad, "> 0");
   try {
     std::regex re(topics);
   } catch (const std::regex_error&) {

@@ -11,8 +11,10 @@
 #include <cstdlib>
 #include <fstream>
 #include <iostream>
+#include <iterator>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <set>
 
 #include "core/error.h"
 #include "core/io.h"
@@ -56,11 +58,60 @@ eval::Trajectory keyframes_of(const posegraph::PoseGraph& graph) {
   return t;
 }
 
+// Keyframes where the DVL had lock on the hull (the nearest sample within 1 s valid): the strips, where
+// the camera sees the hull; the rest are the transits round the hull's ends.
+std::set<posegraph::Key> keyframes_on_the_hull(const posegraph::PoseGraph& graph,
+                                               const posegraph::MissionInputs& inputs) {
+  std::set<posegraph::Key> on;
+  for (const auto& v : graph.poses()) {
+    const auto it =
+        std::lower_bound(inputs.dvl.begin(), inputs.dvl.end(), *v.stamp_ns,
+                         [](const posegraph::DvlSample& d, std::uint64_t t) { return d.stamp_ns < t; });
+    for (auto c : {it, it == inputs.dvl.begin() ? it : std::prev(it)}) {
+      if (c == inputs.dvl.end()) continue;
+      const double dt = std::abs(static_cast<double>(c->stamp_ns) - static_cast<double>(*v.stamp_ns)) * 1e-9;
+      if (dt < 1.0 && c->valid) on.insert(v.id);
+    }
+  }
+  return on;
+}
+
+eval::Trajectory subset(const posegraph::PoseGraph& graph, const std::set<posegraph::Key>& keys) {
+  eval::Trajectory t;
+  for (const auto& v : graph.poses())
+    if (keys.contains(v.id)) t.push_back({*v.stamp_ns, v.T_world_body});
+  return t;
+}
+
+// The revisit error: for each pair of keyframes a camera constraint joins (two strips seeing the same
+// patch of hull), the error of the estimated relative position against the true one, metres.
+std::vector<double> revisit_errors(const std::vector<posegraph::CameraFactor>& pairs,
+                                   const std::map<posegraph::Key, geo::Pose3>& estimate,
+                                   const std::map<posegraph::Key, geo::Pose3>& truth) {
+  std::vector<double> e;
+  for (const auto& f : pairs) {
+    const auto rel_est = geo::relative(estimate.at(f.from), estimate.at(f.to));
+    const auto rel_true = geo::relative(truth.at(f.from), truth.at(f.to));
+    e.push_back((rel_est.p_m - rel_true.p_m).norm());
+  }
+  std::sort(e.begin(), e.end());
+  return e;
+}
+
+std::map<posegraph::Key, geo::Pose3> poses_of(const posegraph::PoseGraph& graph) {
+  std::map<posegraph::Key, geo::Pose3> m;
+  for (const auto& v : graph.poses()) m[v.id] = v.T_world_body;
+  return m;
+}
+
 TEST(CameraFrontendOptions, DefaultsValidateAndBadValuesAreNamed) {
   EXPECT_EQ(CameraFrontendOptions{}.check(), std::nullopt);
   CameraFrontendOptions o;
   o.candidates_per_keyframe = 0;
-  EXPECT_EQ(o.check().value_or(""), "camera.candidates_per_keyframe must be >= 1");
+  EXPECT_EQ(o.check().value_or(""), "camera.candidates_per_keyframe = 0, must be >= 1");
+  o = {};
+  o.prior_sigma_floor_m = -0.5;
+  EXPECT_EQ(o.check().value_or(""), "camera.prior_sigma_floor_m = -0.5, must be > 0");
   o = {};
   o.topics = "[";
   EXPECT_NE(o.check().value_or("").find("not a regular expression"), std::string::npos);
@@ -76,7 +127,8 @@ TEST(CameraFrontend, HullInspectionCameraConstraintsAgreeWithTheTruth) {
 
   posegraph::MissionGraphOptions mo;
   mo.keyframe_max_interval_s = 4.0;  // about 1.2 m along a strip at 0.3 m/s: consecutive images overlap
-  auto mg = posegraph::build_mission_graph(read_mission_inputs(auv.string()), mo);
+  const auto inputs = read_mission_inputs(auv.string());
+  auto mg = posegraph::build_mission_graph(inputs, mo);
   auto nav = slam::optimize(mg.graph);
   ASSERT_TRUE(nav.converged) << nav.termination;
   core::RunSummary read_summary("test");
@@ -89,6 +141,9 @@ TEST(CameraFrontend, HullInspectionCameraConstraintsAgreeWithTheTruth) {
   unaligned.alignment = eval::Alignment::kNone;
   const auto ate_nav = eval::evaluate_trajectory(keyframes_of(mg.graph), truth, eo).ate;
   const auto ate_nav_unaligned = eval::evaluate_trajectory(keyframes_of(mg.graph), truth, unaligned).ate;
+  const auto on_hull = keyframes_on_the_hull(mg.graph, inputs);
+  const auto ate_nav_hull = eval::evaluate_trajectory(subset(mg.graph, on_hull), truth, eo).ate;
+  const auto nav_pose = poses_of(mg.graph);
 
   // Rounds as slam-batch mission runs them: register at the current solution, solve, again.
   FrontendReport report;
@@ -132,6 +187,9 @@ TEST(CameraFrontend, HullInspectionCameraConstraintsAgreeWithTheTruth) {
 
   const auto ate_cam = eval::evaluate_trajectory(keyframes_of(mg.graph), truth, eo).ate;
   const auto ate_cam_unaligned = eval::evaluate_trajectory(keyframes_of(mg.graph), truth, unaligned).ate;
+  const auto ate_cam_hull = eval::evaluate_trajectory(subset(mg.graph, on_hull), truth, eo).ate;
+  const auto revisit_nav = revisit_errors(mg.graph.camera_constraints, nav_pose, true_pose);
+  const auto revisit_cam = revisit_errors(mg.graph.camera_constraints, poses_of(mg.graph), true_pose);
   std::cout << "keyframes " << mg.keyframes << ", camera frames " << report.camera_frames << ", candidates "
             << report.camera_candidates << ", accepted " << report.camera_accepted << " ("
             << report.camera_seconds << " s)\n";
@@ -141,15 +199,31 @@ TEST(CameraFrontend, HullInspectionCameraConstraintsAgreeWithTheTruth) {
             << ate_nav.translation_m.max << " m\nATE with camera:     rmse " << ate_cam.translation_m.rmse
             << " m, max " << ate_cam.translation_m.max << " m\n(unaligned: navigation only "
             << ate_nav_unaligned.translation_m.rmse << " m, with camera "
-            << ate_cam_unaligned.translation_m.rmse << " m)\n";
+            << ate_cam_unaligned.translation_m.rmse << " m)\n"
+            << "ATE on the hull (" << on_hull.size() << " of " << mg.keyframes
+            << " keyframes with DVL lock): "
+            << "navigation " << ate_nav_hull.translation_m.rmse << " m, with camera "
+            << ate_cam_hull.translation_m.rmse << " m\n";
+  if (!revisit_cam.empty())
+    std::cout << "revisit error (relative position of the keyframes a camera constraint joins): navigation "
+              << "median " << revisit_nav[revisit_nav.size() / 2] << " m, max " << revisit_nav.back()
+              << " m; with camera median " << revisit_cam[revisit_cam.size() / 2] << " m, max "
+              << revisit_cam.back() << " m\n";
   // Measured (docs/slam/missions.md): 80 of 609 pairs accepted; against the truth chi2 median 1.13, max
   // 7.35, worst baseline direction 1.8 deg: every constraint right and its covariance still conservative (a
-  // right one gives a median of 4.35). The ATE stays at the navigation's (0.82 -> 0.83 m): what is left is
-  // the transits round the hull's ends without bottom lock, where the camera sees open water.
+  // right one gives a median of 4.35). The revisit error falls from a median of 0.115 m (max 0.18) to
+  // 0.010 m (max 0.051): the strips come back onto each other within centimetres. The ATE stays at the
+  // navigation's (0.82 -> 0.83 m; 0.63 -> 0.65 m on the strips alone): what is left is the shape of the
+  // whole loop round the hull, through the transits round its ends without bottom lock, where the camera
+  // sees open water and no constraint joins the two sides.
   EXPECT_GT(report.camera_accepted, 40u);
   ASSERT_EQ(truth_chi2.size(), mg.graph.camera_constraints.size());
   EXPECT_LT(truth_chi2.back(), 20.5);  // chi-square 5 dof at 99.9 %: no wrong constraint accepted
   EXPECT_LT(worst_direction_deg, 5.0);
+  ASSERT_FALSE(revisit_cam.empty());
+  EXPECT_LT(revisit_cam[revisit_cam.size() / 2], 0.03);
+  EXPECT_LT(revisit_cam[revisit_cam.size() / 2], 0.3 * revisit_nav[revisit_nav.size() / 2]);
+  EXPECT_LT(revisit_cam.back(), 0.1);
   EXPECT_LT(ate_cam.translation_m.rmse, 1.15 * ate_nav.translation_m.rmse);
   EXPECT_LT(ate_cam.translation_m.rmse, 1.5);
 }
