@@ -11,6 +11,6 @@ endif()
 
 if(AUVKIT_BUILD_TESTS)
   auvkit_add_test(submap_tests
-    SOURCES tests/jcbb_test.cpp tests/submap_slam_test.cpp
+    SOURCES tests/jcbb_test.cpp tests/smoother_test.cpp tests/submap_slam_test.cpp
     DEPS auvkit::submap)
 endif()

@@ -84,6 +84,7 @@ void EkfSubmap::predict(std::uint64_t stamp_ns, const Eigen::Vector3d& v_body_mp
   const double sigma = sigma_mps > 0.0 ? sigma_mps : options_.dvl_sigma_mps;
   // The velocity is rotated with the heading half-way through the interval.
   const double yaw_mid = x_(3) + 0.5 * delta_heading_rad;
+  const Eigen::VectorXd x_filtered = options_.smooth ? x_ : Eigen::VectorXd();
   const Eigen::Matrix3d R_rp = rot_roll_pitch(roll_rad, pitch_rad);
   const Eigen::Vector3d v_level = R_rp * v_body_mps;
   x_.head<3>() += rot_z(yaw_mid) * v_level * dt;
@@ -92,6 +93,15 @@ void EkfSubmap::predict(std::uint64_t stamp_ns, const Eigen::Vector3d& v_body_mp
   // F = I except d t / d yaw; only the vehicle rows and columns change.
   Eigen::Matrix4d F = Eigen::Matrix4d::Identity();
   F.block<3, 1>(0, 3) = rot_z_derivative(yaw_mid) * v_level * dt;
+  LogEntry entry;
+  Eigen::MatrixXd FPv;  // F P_k|k^{:,v}: n x 4, for the smoother gain
+  if (options_.smooth) {
+    entry.kind = LogEntry::Kind::kPredict;
+    entry.x = x_filtered;
+    entry.cov_vv = P_.topLeftCorner<4, 4>();
+    FPv = P_.leftCols(kVehicle);
+    FPv.topRows(kVehicle) = (F * FPv.topRows(kVehicle)).eval();
+  }
   P_.topRows(kVehicle) = (F * P_.topRows(kVehicle)).eval();
   P_.leftCols(kVehicle) = (P_.leftCols(kVehicle) * F.transpose()).eval();
   // Q: the velocity noise integrated over dt (white per DVL sample, so sigma dt), and the heading walk.
@@ -99,6 +109,19 @@ void EkfSubmap::predict(std::uint64_t stamp_ns, const Eigen::Vector3d& v_body_mp
   P_.topLeftCorner<3, 3>() += sigma * sigma * G * G.transpose();
   const double q = options_.heading_random_walk_rad_per_sqrt_s;
   P_(3, 3) += q * q * dt;
+  if (options_.smooth) {
+    // RTS gain, vehicle rows: C_v^T = P_k+1|k^-1 F P_k|k^{:,v}. Its landmark rows are [0 I] (static
+    // landmarks, no process noise on them), so only these 4 rows need keeping. LDLT copes with the
+    // semi-definite P at a submap's start (zero pivots solve to zero).
+    const Eigen::LDLT<Eigen::MatrixXd> ldlt(P_);
+    const Eigen::MatrixXd Ct = ldlt.solve(FPv);
+    entry.x_predicted_v = x_.head<4>();
+    entry.gain = Ct.transpose();
+    // C_v P_k+1|k C_v^T = C_v F P_k|k^{:,v}.
+    const Eigen::Matrix4d G = entry.gain * FPv;
+    entry.gain_cov = 0.5 * (G + G.transpose());
+    log_.push_back(std::move(entry));
+  }
 }
 
 void EkfSubmap::update_depth(double depth_m, double sigma_m) {
@@ -126,12 +149,35 @@ double EkfSubmap::position_sigma_m() const {
 
 void EkfSubmap::record_pose(double roll_rad, double pitch_rad) {
   history_.push_back({stamp_ns_, x_.head<4>(), P_.topLeftCorner<4, 4>(), roll_rad, pitch_rad});
+  if (options_.smooth) {
+    LogEntry e;
+    e.kind = LogEntry::Kind::kPose;
+    e.pose = history_.size() - 1;
+    log_.push_back(std::move(e));
+  }
 }
 
 void EkfSubmap::remove_landmark(std::size_t j) {
   const Eigen::Index o = landmark_offset(j);
   const Eigen::Index n = x_.size();
   const Eigen::Index tail = n - o - 3;
+  if (options_.smooth) {
+    // Dropping L_j marginalises it. Later data see only the rest R, so the smoothed L_j follows from the
+    // smoothed R by the conditional: L_j = x_j + B (R - x_R), B = P_jR P_R^-1.
+    LogEntry e;
+    e.kind = LogEntry::Kind::kRemoveLandmark;
+    e.offset = o;
+    e.x = x_.segment<3>(o);
+    e.x_rest.resize(n - 3);
+    e.x_rest << x_.head(o), x_.tail(tail);
+    Eigen::MatrixXd P_R(n - 3, n - 3), P_Rj(n - 3, 3);
+    P_R << P_.topLeftCorner(o, o), P_.topRightCorner(o, tail), P_.bottomLeftCorner(tail, o),
+        P_.bottomRightCorner(tail, tail);
+    P_Rj << P_.block(0, o, o, 3), P_.block(o + 3, o, tail, 3);
+    e.gain = Eigen::LDLT<Eigen::MatrixXd>(P_R).solve(P_Rj).transpose();
+    e.cov_vv.topLeftCorner<3, 3>() = P_.block<3, 3>(o, o) - e.gain * P_Rj;
+    log_.push_back(std::move(e));
+  }
   x_.segment(o, tail) = x_.tail(tail).eval();
   x_.conservativeResize(n - 3);
   P_.block(o, 0, tail, n) = P_.bottomRows(tail).eval();
@@ -158,9 +204,15 @@ void EkfSubmap::add_landmark(const posegraph::LandmarkSighting& s, const Eigen::
   P_.block(0, n, n, 3) = cross.transpose();
   P_.block<3, 3>(n, n) = Jv * P_.topLeftCorner<4, 4>() * Jv.transpose() + Jz * s.covariance * Jz.transpose();
   landmarks_.push_back({1, s.stamp_ns, s.stamp_ns});
+  if (options_.smooth) {
+    LogEntry e;
+    e.kind = LogEntry::Kind::kAddLandmark;
+    log_.push_back(std::move(e));
+  }
 }
 
 void EkfSubmap::drop_timed_out() {
+  if (!std::isfinite(options_.tentative_timeout_s)) return;  // kept until the submap ends
   const auto timeout_ns = static_cast<std::uint64_t>(options_.tentative_timeout_s * 1e9);
   for (std::size_t j = landmarks_.size(); j-- > 0;) {
     const auto& l = landmarks_[j];
@@ -179,6 +231,84 @@ std::size_t EkfSubmap::drop_tentative() {
     }
   }
   return dropped;
+}
+
+std::vector<SubmapPose> EkfSubmap::smoothed_history() const { return smoothed_history(x_, P_); }
+
+std::vector<SubmapPose> EkfSubmap::smoothed_history(const Eigen::VectorXd& x_final,
+                                                    const Eigen::MatrixXd& P_final) const {
+  if (!options_.smooth) throw core::UsageError("submap: smoothed_history() needs options.smooth = true");
+  if (x_final.size() != x_.size() || P_final.rows() != x_.size() || P_final.cols() != x_.size()) {
+    throw core::UsageError("submap: smoothed_history() from a final state of size " +
+                           std::to_string(x_final.size()) + " (covariance " + std::to_string(P_final.rows()) +
+                           " x " + std::to_string(P_final.cols()) + "), the submap's state has " +
+                           std::to_string(x_.size()));
+  }
+  // Backward over the log from the current (final) state, the smoothed state being over the state's
+  // layout at each point of the forward pass. Landmarks are static, so their smoothed means and their
+  // covariance among themselves change only where a landmark was added or removed; the vehicle's are
+  // the RTS recursion
+  //   x^v_k|N = x^v_k|k + C_v (x_k+1|N - x_k+1|k)
+  //   P^vv_k|N = P^vv_k|k + C_v P_k+1|N C_v^T - C_v P_k+1|k C_v^T,   P^vL_k|N = C_v P_k+1|N^{:,L}
+  // (the full-state RTS with C's landmark rows [0 I]).
+  std::vector<SubmapPose> out = history_;
+  Eigen::VectorXd xs = x_final;
+  Eigen::MatrixXd Ps = P_final;
+  for (auto it = log_.rbegin(); it != log_.rend(); ++it) {
+    const LogEntry& e = *it;
+    const Eigen::Index n = xs.size();
+    switch (e.kind) {
+      case LogEntry::Kind::kPose: {
+        SubmapPose& p = out[e.pose];
+        p.x_base = xs.head<4>();
+        p.covariance = 0.5 * (Ps.topLeftCorner<4, 4>() + Ps.topLeftCorner<4, 4>().transpose());
+        break;
+      }
+      case LogEntry::Kind::kAddLandmark:
+        // Appended last: before it, the smoothed state is the marginal without it.
+        xs.conservativeResize(n - 3);
+        Ps.conservativeResize(n - 3, n - 3);
+        break;
+      case LogEntry::Kind::kRemoveLandmark: {
+        Eigen::VectorXd d = xs - e.x_rest;
+        d(3) = geo::angle_diff(xs(3), e.x_rest(3));
+        const Eigen::Vector3d xj = e.x + e.gain * d;
+        const Eigen::MatrixXd PjR = e.gain * Ps;  // 3 x n
+        const Eigen::Matrix3d Pjj = e.cov_vv.topLeftCorner<3, 3>() + PjR * e.gain.transpose();
+        const Eigen::Index o = e.offset, tail = n - o;
+        Eigen::VectorXd x2(n + 3);
+        x2 << xs.head(o), xj, xs.tail(tail);
+        Eigen::MatrixXd P2(n + 3, n + 3);
+        P2.topLeftCorner(o, o) = Ps.topLeftCorner(o, o);
+        P2.topRightCorner(o, tail) = Ps.topRightCorner(o, tail);
+        P2.bottomLeftCorner(tail, o) = Ps.bottomLeftCorner(tail, o);
+        P2.bottomRightCorner(tail, tail) = Ps.bottomRightCorner(tail, tail);
+        P2.block(o, 0, 3, o) = PjR.leftCols(o);
+        P2.block(o, o + 3, 3, tail) = PjR.rightCols(tail);
+        P2.block(0, o, o, 3) = PjR.leftCols(o).transpose();
+        P2.block(o + 3, o, tail, 3) = PjR.rightCols(tail).transpose();
+        P2.block<3, 3>(o, o) = 0.5 * (Pjj + Pjj.transpose());
+        xs = std::move(x2);
+        Ps = std::move(P2);
+        break;
+      }
+      case LogEntry::Kind::kPredict: {
+        // x_k+1|N - x_k+1|k: the landmarks' part against x_k|k's (prediction leaves them).
+        Eigen::VectorXd d = xs - e.x;
+        d.head<4>() = xs.head<4>() - e.x_predicted_v;
+        d(3) = geo::angle_diff(xs(3), e.x_predicted_v(3));
+        const Eigen::MatrixXd M = e.gain * Ps;  // C_v P_k+1|N, 4 x n
+        xs.head<4>() = e.x.head<4>() + e.gain * d;
+        xs(3) = geo::wrap_pi(xs(3));
+        Eigen::Matrix4d Pvv = e.cov_vv + M * e.gain.transpose() - e.gain_cov;
+        Ps.topLeftCorner<4, 4>() = 0.5 * (Pvv + Pvv.transpose());
+        Ps.topRightCorner(4, n - 4) = M.rightCols(n - 4);
+        Ps.bottomLeftCorner(n - 4, 4) = M.rightCols(n - 4).transpose();
+        break;
+      }
+    }
+  }
+  return out;
 }
 
 ObserveStats EkfSubmap::observe(const std::vector<posegraph::LandmarkSighting>& batch, double roll_rad,

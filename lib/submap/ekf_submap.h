@@ -14,11 +14,16 @@
 //   sighting     p_body = R_rp^T Rz(yaw)^T (L_j - t), noise = the sighting's covariance;
 // associated by JCBB (jcbb.h) against the submap's landmarks; an unpaired sighting starts a tentative
 // landmark, dropped unless it is seen min_observations times within tentative_timeout_s.
+//
+// Smoothing (options.smooth): the forward pass logs what a Rauch-Tung-Striebel backward pass over the
+// augmented state needs (docs/slam/submaps.md#smoothing); smoothed_history() runs it from the current
+// state, so that a landmark re-observed late in the submap also corrects the poses before it.
 #pragma once
 
 #include <Eigen/Core>
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -47,13 +52,20 @@ struct EkfSubmapOptions {
   // A landmark is kept (confirmed) once seen this many times; default 2 (one-off clutter is dropped).
   std::size_t min_observations = 2;
   // A tentative landmark not confirmed within this long after its first sighting is dropped, seconds;
-  // default 10.
-  double tentative_timeout_s = 10.0;
+  // default infinity: kept until the submap ends (drop_tentative() then removes the unconfirmed ones).
+  // Side-scan objects are often re-seen only on the next line, minutes later; a finite timeout drops
+  // them as clutter (docs/slam/submaps.md#tentative-landmarks). A finite value bounds the state's growth
+  // under heavy clutter.
+  double tentative_timeout_s = std::numeric_limits<double>::infinity();
   // Association of sightings with the submap's landmarks; defaults as in JcbbOptions.
   JcbbOptions association;
   // false: plain individual-compatibility nearest neighbour instead of JCBB (for comparison; a sighting
   // whose nearest landmark another sighting of the ping took starts a new landmark); default true.
   bool use_jcbb = true;
+  // Log the forward pass for the Rauch-Tung-Striebel smoother (smoothed_history()); default true. Costs
+  // about 5 n + 40 doubles a prediction (n: the state's size then) and an n x n LDLT factorisation per
+  // prediction; false: nothing is logged and smoothed_history() throws.
+  bool smooth = true;
 
   std::optional<std::string> check() const;
 };
@@ -99,6 +111,17 @@ class EkfSubmap {
   // Drops every landmark with fewer than min_observations sightings (at the submap's end); returns how
   // many.
   std::size_t drop_tentative();
+  // The recorded poses (history()'s stamps, in order) smoothed over every measurement of the submap so
+  // far: a Rauch-Tung-Striebel backward pass over the logged predictions, from the current state. The
+  // last pose equals the filtered one when it was recorded after the last update. Throws
+  // core::UsageError when options.smooth was false.
+  std::vector<SubmapPose> smoothed_history() const;
+  // The same backward pass from a better estimate of the final state than the filter's own: x_final,
+  // P_final over the current state's layout (vehicle, then the landmarks in order), e.g. the global
+  // map's estimate after loop closures, expressed in this submap's base. Throws core::UsageError when
+  // options.smooth was false or the sizes differ from the state's.
+  std::vector<SubmapPose> smoothed_history(const Eigen::VectorXd& x_final,
+                                           const Eigen::MatrixXd& P_final) const;
 
   std::uint64_t stamp() const { return stamp_ns_; }
   std::uint64_t start_stamp() const { return start_stamp_ns_; }
@@ -117,6 +140,24 @@ class EkfSubmap {
   void add_landmark(const posegraph::LandmarkSighting& s, const Eigen::Matrix3d& R_rp);
   void drop_timed_out();
 
+  // One event of the forward pass, as the backward pass needs it (docs/slam/submaps.md#smoothing).
+  struct LogEntry {
+    enum class Kind { kPredict, kAddLandmark, kRemoveLandmark, kPose } kind = Kind::kPose;
+    // kPredict: the full filtered state before the prediction (x_k|k), the predicted vehicle
+    // (x^v_k+1|k), the filtered vehicle covariance P^vv_k|k, the vehicle rows of the smoother gain
+    // C_v = P^v_k|k F^T P_k+1|k^-1 (4 x n) and C_v P_k+1|k C_v^T.
+    // kRemoveLandmark: the landmark's offset in the state; x_k (its mean), x_rest (the rest of the
+    // state), gain B = P_jR P_R^-1 (3 x n-3), conditional covariance P_jj - B P_Rj in cov_vv's top left.
+    Eigen::VectorXd x;
+    Eigen::Vector4d x_predicted_v = Eigen::Vector4d::Zero();
+    Eigen::Matrix4d cov_vv = Eigen::Matrix4d::Zero();
+    Eigen::MatrixXd gain;
+    Eigen::Matrix4d gain_cov = Eigen::Matrix4d::Zero();
+    Eigen::VectorXd x_rest;
+    Eigen::Index offset = 0;
+    std::size_t pose = 0;  // kPose: index into history_
+  };
+
   EkfSubmapOptions options_;
   std::uint64_t start_stamp_ns_;
   std::uint64_t stamp_ns_;
@@ -125,6 +166,7 @@ class EkfSubmap {
   Eigen::MatrixXd P_;
   std::vector<SubmapLandmark> landmarks_;
   std::vector<SubmapPose> history_;
+  std::vector<LogEntry> log_;  // empty unless options_.smooth
 };
 
 // Rz(yaw) about the z axis (down), the yaw of ZYX attitude.

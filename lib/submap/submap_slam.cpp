@@ -2,11 +2,13 @@
 
 #include <Eigen/Cholesky>
 #include <algorithm>
+#include <cassert>
 #include <cmath>
 #include <map>
 #include <memory>
 #include <set>
 #include <sstream>
+#include <utility>
 
 #include "core/error.h"
 #include "core/statistics.h"
@@ -50,12 +52,13 @@ class GlobalMap {
   struct Entry {
     bool is_base = false;
     MapLandmark landmark;  // for landmarks
+    std::size_t id = 0;    // stable across erasures
   };
 
   explicit GlobalMap(double fusion_sigma_m) : fusion_sigma_m_(fusion_sigma_m) {}
 
   void add_first_base(const Eigen::Vector4d& b) {
-    append(b, Eigen::Matrix4d::Zero(), Eigen::MatrixXd::Zero(4, x_.size()), {true, {}});
+    append(b, Eigen::Matrix4d::Zero(), Eigen::MatrixXd::Zero(4, x_.size()), {true, {}, next_id_++});
     base_entries_.push_back(0);
   }
 
@@ -108,11 +111,14 @@ class GlobalMap {
       P_.block(n, 0, nl, n) = Py_old;
       P_.block(0, n, n, nl) = Py_old.transpose();
       P_.block(n, n, nl, nl) = Pyy;
-      entries_.push_back({true, {}});
+      entries_.push_back({true, {}, next_id_++});
       dims_.push_back(4);
       base_entries_.push_back(first_new);
+      local_ids_.emplace_back();
       for (std::size_t j = 0; j < sm.landmark_count(); ++j) {
         Entry e;
+        e.id = next_id_++;
+        local_ids_[k].push_back(e.id);
         e.landmark.first_submap = k;
         e.landmark.last_submap = k;
         e.landmark.observations = sm.landmarks()[j].observations;
@@ -135,6 +141,59 @@ class GlobalMap {
     P_ = 0.5 * (P_ + P_.transpose()).eval();
   }
 
+  // Submap k's final state [v | L_1 ...] (its layout when joined) in its base frame as the map now
+  // estimates it, with covariance: v = B_k^-1 (+) B_k+1, L_j = B_k^-1 (+) (the landmark's map entry).
+  //   t_v = Rz(psi_k)^T (c - b),  yaw_v = psi_k+1 - psi_k,  L_j = Rz(psi_k)^T (w_j - b)
+  std::pair<Eigen::VectorXd, Eigen::MatrixXd> local_state(std::size_t k) const {
+    const std::vector<std::size_t>& ids = local_ids_[k];
+    const Eigen::Index nl = 4 + 3 * static_cast<Eigen::Index>(ids.size());
+    // Map entries involved: base k, base k+1, then each landmark's (distinct) entry.
+    std::vector<std::size_t> involved = {base_entries_[k], base_entries_[k + 1]};
+    std::vector<std::size_t> column(ids.size());
+    for (std::size_t j = 0; j < ids.size(); ++j) {
+      const std::size_t e = entry_of(ids[j]);
+      auto it = std::find(involved.begin(), involved.end(), e);
+      column[j] = static_cast<std::size_t>(it - involved.begin());
+      if (it == involved.end()) involved.push_back(e);
+    }
+    std::vector<Eigen::Index> cols;  // column of each involved entry in J
+    Eigen::Index m = 0;
+    for (std::size_t e : involved) {
+      cols.push_back(m);
+      m += dims_[e];
+    }
+    const Eigen::Vector4d b = x_.segment<4>(offset(base_entries_[k]));
+    const Eigen::Vector4d c = x_.segment<4>(offset(base_entries_[k + 1]));
+    const Eigen::Matrix3d Rt = rot_z(b(3)).transpose();
+    const Eigen::Matrix3d dRt = rot_z_derivative(b(3)).transpose();
+    Eigen::VectorXd y(nl);
+    Eigen::MatrixXd J = Eigen::MatrixXd::Zero(nl, m);
+    y.head<3>() = Rt * (c.head<3>() - b.head<3>());
+    y(3) = geo::angle_diff(c(3), b(3));
+    J.block<3, 3>(0, 0) = -Rt;
+    J.block<3, 1>(0, 3) = dRt * (c.head<3>() - b.head<3>());
+    J.block<3, 3>(0, cols[1]) = Rt;
+    J(3, 3) = -1.0;
+    J(3, cols[1] + 3) = 1.0;
+    for (std::size_t j = 0; j < ids.size(); ++j) {
+      const Eigen::Index r = 4 + 3 * static_cast<Eigen::Index>(j);
+      const Eigen::Vector3d w = x_.segment<3>(offset(involved[column[j]]));
+      y.segment<3>(r) = Rt * (w - b.head<3>());
+      J.block<3, 3>(r, 0) = -Rt;
+      J.block<3, 1>(r, 3) = dRt * (w - b.head<3>());
+      J.block<3, 3>(r, cols[column[j]]) = Rt;
+    }
+    Eigen::MatrixXd P_in(m, m);
+    for (std::size_t a = 0; a < involved.size(); ++a) {
+      for (std::size_t d = 0; d < involved.size(); ++d) {
+        P_in.block(cols[a], cols[d], dims_[involved[a]], dims_[involved[d]]) =
+            P_.block(offset(involved[a]), offset(involved[d]), dims_[involved[a]], dims_[involved[d]]);
+      }
+    }
+    Eigen::MatrixXd P_local = J * P_in * J.transpose();
+    return {y, 0.5 * (P_local + P_local.transpose())};
+  }
+
   std::vector<MapLandmark> landmarks() const {
     std::vector<MapLandmark> out;
     for (std::size_t e = 0; e < entries_.size(); ++e) {
@@ -150,6 +209,13 @@ class GlobalMap {
 
  private:
   Eigen::Index offset(std::size_t e) const { return offsets_[e]; }
+  std::size_t entry_of(std::size_t id) const {
+    for (std::size_t e = 0; e < entries_.size(); ++e) {
+      if (entries_[e].id == id) return e;
+    }
+    assert(false && "a submap's landmark has no map entry");
+    return 0;
+  }
 
   void recompute_offsets() {
     offsets_.resize(entries_.size());
@@ -280,6 +346,9 @@ class GlobalMap {
     }
     std::vector<std::size_t> remove;
     for (const auto& p : imposed) {
+      // The submap's local landmark now lives in the older entry.
+      for (auto& ids : local_ids_)
+        std::replace(ids.begin(), ids.end(), entries_[p.nw].id, entries_[p.old].id);
       auto& old = entries_[p.old].landmark;
       const auto& nw = entries_[p.nw].landmark;
       old.observations += nw.observations;
@@ -312,7 +381,9 @@ class GlobalMap {
   std::vector<Entry> entries_;
   std::vector<Eigen::Index> dims_;
   std::vector<Eigen::Index> offsets_;
-  std::vector<std::size_t> base_entries_;  // entry index of base k
+  std::vector<std::size_t> base_entries_;            // entry index of base k
+  std::vector<std::vector<std::size_t>> local_ids_;  // per submap: the map entry id of each local landmark
+  std::size_t next_id_ = 0;
 };
 
 struct Attitude {
@@ -415,7 +486,8 @@ SubmapSlamResult run_submap_slam(const posegraph::MissionInputs& inputs_in,
 
   GlobalMap map(options.fusion_sigma_m);
   map.add_first_base(Eigen::Vector4d(start_xy.x(), start_xy.y(), start_depth, a0.yaw));
-  std::vector<std::vector<SubmapPose>> histories;
+  // Joined submaps, kept (with their smoother logs) for the backward passes after the last loop closure.
+  std::vector<std::unique_ptr<EkfSubmap>> finished;
 
   auto sub = std::make_unique<EkfSubmap>(t0, start_depth, options.ekf);
   double last_yaw = a0.yaw;
@@ -438,7 +510,6 @@ SubmapSlamResult run_submap_slam(const posegraph::MissionInputs& inputs_in,
     const std::size_t k = result.submaps.size();
     result.map_associations += map.join(*sub, k, options, result.loop_candidates);
     result.submaps.push_back(summary);
-    histories.push_back(sub->history());
     // The next base's depth: the sensor's reading there (also imposed on the base in the map), else
     // the filtered depth.
     double depth_now = sub->start_depth_m() + sub->state()(2);
@@ -448,7 +519,9 @@ SubmapSlamResult run_submap_slam(const posegraph::MissionInputs& inputs_in,
       map.update_base_depth(k + 1, reading->depth_m,
                             reading->sigma_m > 0.0 ? reading->sigma_m : options.ekf.depth_sigma_m);
     }
-    sub = std::make_unique<EkfSubmap>(sub->stamp(), depth_now, options.ekf);
+    const std::uint64_t stamp_now = sub->stamp();
+    finished.push_back(std::move(sub));
+    sub = std::make_unique<EkfSubmap>(stamp_now, depth_now, options.ekf);
   };
   std::size_t si = 0;
   while (si < sightings.size() && sightings[si].stamp_ns < t0) {
@@ -482,22 +555,36 @@ SubmapSlamResult run_submap_slam(const posegraph::MissionInputs& inputs_in,
     if (sub->position_sigma_m() > options.ekf.max_position_sigma_m) end_submap("uncertainty");
   }
   result.sightings_outside_dvl += sightings.size() - si;
-  if (sub->history().empty() && sub->landmark_count() == 0 && !histories.empty()) {
+  if (sub->history().empty() && sub->landmark_count() == 0 && !finished.empty()) {
     // The last submap started at the final DVL sample and saw nothing: nothing to join.
   } else {
     end_submap("end of data");
   }
 
-  // World poses: T_world_body = B_k (+) the filtered pose in submap k.
-  for (std::size_t k = 0; k < histories.size(); ++k) {
+  // World poses: T_world_body = B_k (+) the smoothed (and the filtered) pose in submap k.
+  for (std::size_t k = 0; k < finished.size(); ++k) {
+    const EkfSubmap& sm = *finished[k];
+    std::vector<SubmapPose> smoothed;
+    if (!options.ekf.smooth) {
+      smoothed = sm.history();
+    } else if (options.smooth_from_map) {
+      const auto [x_final, P_final] = map.local_state(k);
+      smoothed = sm.smoothed_history(x_final, P_final);
+    } else {
+      smoothed = sm.smoothed_history();
+    }
     const Eigen::Vector4d b = map.base(k);
     const Eigen::Matrix4d Pb = map.base_covariance(k);
     const Eigen::Matrix3d Rb = rot_z(b(3));
-    for (const SubmapPose& pose : histories[k]) {
+    auto in_world = [&](const SubmapPose& pose) {
       const Eigen::Vector3d p = b.head<3>() + Rb * pose.x_base.head<3>();
       const double yaw = geo::wrap_pi(b(3) + pose.x_base(3));
-      result.trajectory.emplace_back(
-          pose.stamp_ns, geo::Pose3{geo::from_roll_pitch_yaw(pose.roll_rad, pose.pitch_rad, yaw), p});
+      return std::make_pair(pose.stamp_ns,
+                            geo::Pose3{geo::from_roll_pitch_yaw(pose.roll_rad, pose.pitch_rad, yaw), p});
+    };
+    for (const SubmapPose& pose : sm.history()) result.filtered_trajectory.push_back(in_world(pose));
+    for (const SubmapPose& pose : smoothed) {
+      result.trajectory.push_back(in_world(pose));
       Eigen::Matrix<double, 3, 4> Fb = Eigen::Matrix<double, 3, 4>::Zero();
       Fb.leftCols<3>().setIdentity();
       Fb.col(3) = rot_z_derivative(b(3)) * pose.x_base.head<3>();

@@ -51,6 +51,11 @@ struct SubmapSlamOptions {
   std::optional<Eigen::Vector2d> start_position_m;
   // Depth samples further than this from a DVL sample give no update there, seconds; default 0.5.
   double depth_max_time_offset_s = 0.5;
+  // With ekf.smooth: start each submap's backward pass from the global map's final estimate of the
+  // submap's end pose and landmarks (so that loop closures and the next submaps correct the poses inside
+  // it), instead of from the submap's own final filtered state; default true. Keeps every submap's
+  // smoother log until the end of the run (memory: ekf.smooth's cost summed over the mission).
+  bool smooth_from_map = true;
 
   std::optional<std::string> check() const;
 };
@@ -80,12 +85,15 @@ struct LoopClosure {
 };
 
 struct SubmapSlamResult {
-  // T_world_body at every valid DVL sample: the filtered pose in its submap composed with the submap's
-  // base as the global map finally estimates it.
+  // T_world_body at every valid DVL sample: the pose in its submap, smoothed over the whole submap
+  // (options.ekf.smooth; filtered otherwise), composed with the submap's base as the global map finally
+  // estimates it.
   std::vector<std::pair<std::uint64_t, geo::Pose3>> trajectory;
   // Covariance of each trajectory position, world NED, m^2 (base and in-submap parts; their
   // correlation after a loop closure is left out).
   std::vector<Eigen::Matrix3d> trajectory_position_covariance;
+  // The same stamps with the filtered in-submap poses (equal to trajectory when smoothing is off).
+  std::vector<std::pair<std::uint64_t, geo::Pose3>> filtered_trajectory;
   std::vector<MapLandmark> landmarks;
   std::vector<SubmapSummary> submaps;
   // Every older submap that had individually compatible landmarks with a new one, with the result.

@@ -246,7 +246,8 @@ TEST(SubmapSlam, VehiclePositionNeesIsConsistent) {
   constexpr int kRuns = 10;
   SubmapSlamOptions o = survey_options();
   o.ekf.heading_random_walk_rad_per_sqrt_s = 1e-3;
-  o.min_shared = 1000;  // no loop closure
+  o.min_shared = 1000;   // no loop closure
+  o.ekf.smooth = false;  // the filter's own covariance (the smoothed one: docs/slam/submaps.md#smoothing)
   std::vector<double> sum;
   std::size_t fused = 0;
   for (int seed = 1; seed <= kRuns; ++seed) {

@@ -732,6 +732,11 @@ TEST_F(LandmarkSurvey, EkfSubmapSlamBesideThePoseGraph) {
   const auto truth = truth_of(path("sim"));
   eval::TrajectoryEvalOptions eo;
   eo.alignment = eval::Alignment::kFourDof;
+  auto ate = [&](const std::vector<std::pair<std::uint64_t, geo::Pose3>>& poses) {
+    eval::Trajectory t;
+    for (const auto& [stamp, T] : poses) t.push_back({stamp, T});
+    return eval::evaluate_trajectory(t, truth, eo).ate.translation_m.rmse;
+  };
 
   // The EKF's heading random walk stands for the scenario's AHRS bias wander (a first-order Gauss-Markov
   // process of 3 deg over tau = 60 s: sigma sqrt(2 / tau) = 0.0524 * 0.183 = 0.0096 rad/sqrt(s)); the
@@ -739,36 +744,39 @@ TEST_F(LandmarkSurvey, EkfSubmapSlamBesideThePoseGraph) {
   submap::SubmapSlamOptions eko;
   eko.ekf.heading_random_walk_rad_per_sqrt_s = 0.0096;
   // The cascade sees an object about once per pass, so a second sighting comes on the next line minutes
-  // later: a tentative landmark must wait that long, and a submap must live that long to hold both.
-  eko.ekf.tentative_timeout_s = 300;
+  // later: a submap must live that long to hold both (the default tentative timeout keeps a tentative
+  // landmark until its submap ends).
   eko.ekf.max_position_sigma_m = 10;
   const auto ekf = submap::run_submap_slam(in, in.sightings, eko);
-  eval::Trajectory ekf_trajectory;
-  for (const auto& [t, T] : ekf.trajectory) ekf_trajectory.push_back({t, T});
+  submap::SubmapSlamOptions eko_10s = eko;
+  eko_10s.ekf.tentative_timeout_s = 10;  // the former default
+  const auto ekf_10s = submap::run_submap_slam(in, in.sightings, eko_10s);
   auto mg = posegraph::build_mission_graph(in);
-  eval::Trajectory dr;
-  for (const auto& [t, T] : mg.dead_reckoning) dr.push_back({t, T});
   slam::SolverOptions so;
   so.losses[static_cast<std::size_t>(slam::FactorType::kLandmark)] = {slam::RobustLoss::Kind::kHuber, 2.0};
   ASSERT_TRUE(slam::optimize(mg.graph, so).converged);
-  eval::Trajectory graph;
+  std::vector<std::pair<std::uint64_t, geo::Pose3>> graph;
   for (const auto& v : mg.graph.poses()) graph.push_back({*v.stamp_ns, v.T_world_body});
 
-  const double ate_ekf = eval::evaluate_trajectory(ekf_trajectory, truth, eo).ate.translation_m.rmse;
-  const double ate_graph = eval::evaluate_trajectory(graph, truth, eo).ate.translation_m.rmse;
-  const double ate_dr = eval::evaluate_trajectory(dr, truth, eo).ate.translation_m.rmse;
-  std::cout << "EKF submaps: " << ekf.brief() << "\nATE RMSE (4-DOF aligned): EKF submap SLAM " << ate_ekf
-            << " m, pose graph " << ate_graph << " m, dead reckoning " << ate_dr << " m\n";
-  // Measured (docs/slam/submaps.md): EKF 1.63 m with 7 landmarks and 10 associations, pose graph 0.90 m,
-  // dead reckoning 1.37 m. The EKF's trajectory is filtered, not smoothed: a revisit corrects the vehicle
-  // from then on, not the poses before it, so on two lines it cannot gain what the smoothed graph does.
-  // Asserted: the EKF associates the revisits into landmarks and stays near the dead reckoning; the graph
-  // beats it.
+  const double ate_smoothed = ate(ekf.trajectory), ate_filtered = ate(ekf.filtered_trajectory);
+  const double ate_graph = ate(graph), ate_dr = ate(mg.dead_reckoning);
+  std::cout << "EKF submaps: " << ekf.brief() << "\nATE RMSE (4-DOF aligned): EKF submap SLAM smoothed "
+            << ate_smoothed << " m, filtered " << ate_filtered << " m; pose graph " << ate_graph
+            << " m; dead reckoning " << ate_dr << " m\nwith a 10 s tentative timeout: " << ekf_10s.brief()
+            << "; ATE smoothed " << ate(ekf_10s.trajectory) << " m, filtered "
+            << ate(ekf_10s.filtered_trajectory) << " m\n";
+  // Measured (docs/slam/submaps.md): EKF smoothed 0.95 m, filtered 1.63 m, 7 landmarks and 10 local
+  // associations in 1 submap; pose graph 0.90 m; dead reckoning 1.37 m. With a 10 s timeout the EKF keeps
+  // 2 landmarks (5 associations) and reaches 1.98 m smoothed, 2.02 m filtered. Asserted: the EKF
+  // associates the revisits into landmarks, smoothing gains clearly over the filter (0.58 of it) and
+  // beats the dead reckoning (0.69 of it); the graph beats the dead reckoning. The graph's 5 % lead over
+  // the smoothed EKF is too small to assert either way.
   EXPECT_GE(ekf.landmarks.size(), 4u);
   EXPECT_GE(ekf.local_associations, 5u);
-  EXPECT_LT(ate_ekf, 1.5 * ate_dr);
+  EXPECT_LT(ate_smoothed, 0.75 * ate_filtered);
+  EXPECT_LT(ate_smoothed, 0.8 * ate_dr);
   EXPECT_LT(ate_graph, 0.8 * ate_dr);
-  EXPECT_LT(ate_graph, ate_ekf);
+  EXPECT_GT(ekf.landmarks.size(), ekf_10s.landmarks.size());
 }
 
 }  // namespace
