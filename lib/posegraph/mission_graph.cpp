@@ -4,7 +4,9 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
+#include <iterator>
 #include <limits>
+#include <optional>
 #include <sstream>
 
 #include "core/error.h"
@@ -110,6 +112,9 @@ std::optional<std::string> MissionGraphOptions::check() const {
     return fmt("keyframe_max_interval_s", keyframe_max_interval_s, "> 0");
   if (!positive(dvl_sigma_mps)) return fmt("dvl_sigma_mps", dvl_sigma_mps, "> 0");
   if (!positive(dvl_gap_sigma_mps)) return fmt("dvl_gap_sigma_mps", dvl_gap_sigma_mps, "> 0");
+  if (!positive(imu_gap_sigma_mps)) return fmt("imu_gap_sigma_mps", imu_gap_sigma_mps, "> 0");
+  if (!positive(imu_max_spacing_s)) return fmt("imu_max_spacing_s", imu_max_spacing_s, "> 0");
+  if (!positive(gravity_mps2)) return fmt("gravity_mps2", gravity_mps2, "> 0");
   if (!std::isfinite(heading_random_walk_rad_per_sqrt_s) || heading_random_walk_rad_per_sqrt_s < 0)
     return fmt("heading_random_walk_rad_per_sqrt_s", heading_random_walk_rad_per_sqrt_s, ">= 0");
   if (!positive(attitude_sigma_floor_rad))
@@ -149,6 +154,76 @@ Eigen::Quaterniond attitude_at(const std::vector<AttitudeSample>& attitude, std:
   return q_of(a).slerp(s, q_of(*it)).normalized();  // Eigen's slerp takes the shorter arc
 }
 
+// The IMU across a DVL gap from t0 (velocity v0, world) to t1 (velocity v1): the displacement from t0 at
+// each of `stamps` (ascending, in (t0, t1]), or nullopt when the IMU samples do not cover the gap with
+// spacing <= max_spacing_s. With a = R_world_body f + (0, 0, g) integrated by trapezoids from v0, the raw
+// velocity ends at v_raw(T) != v1 (bias, gravity leak); the drift is removed linearly,
+//   v(tau) = v_raw(tau) + c tau,   c = (v1 - v_raw(T)) / T,   s(tau) = s_raw(tau) + c tau^2 / 2.
+std::optional<std::vector<Eigen::Vector3d>> imu_bridge(const std::vector<ImuSample>& imu,
+                                                       const std::vector<AttitudeSample>& att,
+                                                       std::uint64_t t0, const Eigen::Vector3d& v0,
+                                                       std::uint64_t t1, const Eigen::Vector3d& v1,
+                                                       const std::vector<std::uint64_t>& stamps,
+                                                       const MissionGraphOptions& o) {
+  if (imu.size() < 2 || t1 <= t0) return std::nullopt;
+  auto after = [&](std::uint64_t t) {
+    return std::lower_bound(imu.begin(), imu.end(), t,
+                            [](const ImuSample& a, std::uint64_t x) { return a.stamp_ns < x; });
+  };
+  // Coverage: a sample within max_spacing of both ends, and no wider hole in between.
+  auto first = after(t0);
+  if (first != imu.begin()) --first;
+  auto last = after(t1);
+  if (last == imu.end()) --last;
+  if (std::abs(seconds_between(first->stamp_ns, t0)) > o.imu_max_spacing_s ||
+      std::abs(seconds_between(last->stamp_ns, t1)) > o.imu_max_spacing_s)
+    return std::nullopt;
+  for (auto it = first; it != last; ++it)
+    if (seconds_between(it->stamp_ns, std::next(it)->stamp_ns) > o.imu_max_spacing_s) return std::nullopt;
+
+  // Specific force at t, linear between samples (held beyond the ends).
+  auto force_at = [&](std::uint64_t t) -> Eigen::Vector3d {
+    auto hi = after(t);
+    if (hi == imu.begin()) return hi->f_body_mps2;
+    if (hi == imu.end()) return std::prev(hi)->f_body_mps2;
+    auto lo = std::prev(hi);
+    const double span = static_cast<double>(hi->stamp_ns - lo->stamp_ns);
+    const double w = span > 0 ? static_cast<double>(t - lo->stamp_ns) / span : 0.0;
+    return (1 - w) * lo->f_body_mps2 + w * hi->f_body_mps2;
+  };
+  // Nodes: both ends, the IMU samples and the wanted stamps in between.
+  std::vector<std::uint64_t> nodes{t0, t1};
+  for (auto it = first; it <= last; ++it)
+    if (it->stamp_ns > t0 && it->stamp_ns < t1) nodes.push_back(it->stamp_ns);
+  for (auto t : stamps)
+    if (t > t0 && t < t1) nodes.push_back(t);
+  std::sort(nodes.begin(), nodes.end());
+  nodes.erase(std::unique(nodes.begin(), nodes.end()), nodes.end());
+
+  const Eigen::Vector3d g(0, 0, o.gravity_mps2);
+  std::vector<Eigen::Vector3d> s_raw(nodes.size(), Eigen::Vector3d::Zero());
+  Eigen::Vector3d v = v0;
+  Eigen::Vector3d a = attitude_at(att, t0) * force_at(t0) + g;
+  for (std::size_t i = 1; i < nodes.size(); ++i) {
+    const double dt = seconds_between(nodes[i - 1], nodes[i]);
+    const Eigen::Vector3d a_next = attitude_at(att, nodes[i]) * force_at(nodes[i]) + g;
+    const Eigen::Vector3d v_next = v + 0.5 * (a + a_next) * dt;
+    s_raw[i] = s_raw[i - 1] + 0.5 * (v + v_next) * dt;
+    v = v_next;
+    a = a_next;
+  }
+  const double T = seconds_between(t0, t1);
+  const Eigen::Vector3d c = (v1 - v) / T;
+  std::vector<Eigen::Vector3d> out;
+  out.reserve(stamps.size());
+  for (auto t : stamps) {
+    const auto i = static_cast<std::size_t>(std::lower_bound(nodes.begin(), nodes.end(), t) - nodes.begin());
+    const double tau = seconds_between(t0, t);
+    out.push_back(s_raw[std::min(i, nodes.size() - 1)] + 0.5 * c * tau * tau);
+  }
+  return out;
+}
+
 MissionGraph build_mission_graph(const MissionInputs& in, const MissionGraphOptions& o) {
   if (auto e = o.check()) throw core::UsageError(kStage + *e);
   if (in.dvl.empty()) throw core::InputError("mission", std::nullopt, std::string(kStage) + "no DVL samples");
@@ -158,6 +233,7 @@ MissionGraph build_mission_graph(const MissionInputs& in, const MissionGraphOpti
   const auto att = sorted_copy(in.attitude);
   const auto depth = sorted_copy(in.depth);
   const auto fixes = sorted_copy(in.fixes);
+  const auto imu = sorted_copy(in.imu);
   const std::size_t n = dvl.size();
 
   MissionGraph out;
@@ -204,12 +280,44 @@ MissionGraph build_mission_graph(const MissionInputs& in, const MissionGraphOpti
     if (last_valid < n) {
       const double dt = seconds_between(dvl[last_valid].stamp_ns, dvl[k].stamp_ns);
       const double gap_var = o.dvl_gap_sigma_mps * o.dvl_gap_sigma_mps * dt * dt;
-      if (dvl[k].valid) {
+      const bool closes_gap = dvl[k].valid && last_valid + 1 < k;
+      std::optional<std::vector<Eigen::Vector3d>> bridge;
+      if (closes_gap) {
+        ++out.dvl_gaps;
+        if (o.imu_gap_bridge) {
+          std::vector<std::uint64_t> stamps;
+          for (std::size_t j = last_valid + 1; j <= k; ++j) stamps.push_back(dvl[j].stamp_ns);
+          bridge = imu_bridge(imu, att, dvl[last_valid].stamp_ns, v_world[last_valid], dvl[k].stamp_ns,
+                              v_world[k], stamps, o);
+        }
+      }
+      if (bridge) {
+        // Redo the gap's samples on the IMU's path (they were placed on the held velocity), then k.
+        ++out.dvl_gaps_bridged_by_imu;
+        const double imu_sigma = o.imu_gap_sigma_mps;
+        Eigen::Vector3d prev = Eigen::Vector3d::Zero();
+        for (std::size_t j = last_valid + 1; j < k; ++j) {
+          const Eigen::Vector3d& d = (*bridge)[j - last_valid - 1];
+          Eigen::Vector3d& pj = out.dead_reckoning[j].second.p_m;
+          if (o.dr_depth_from_sensor)
+            pj.head<2>() = p_last_valid.head<2>() + d.head<2>();
+          else
+            pj = p_last_valid + d;
+          const double tau = seconds_between(dvl[last_valid].stamp_ns, dvl[j].stamp_ns);
+          cum_dist[j] = (j == last_valid + 1 ? cum_dist[last_valid] : cum_dist[j - 1]) + (d - prev).norm();
+          cum_var[j] = cum_var[last_valid] + imu_sigma * imu_sigma * tau * tau;
+          prev = d;
+        }
+        const Eigen::Vector3d& step = bridge->back();
+        advance(step);
+        cum_dist[k] = cum_dist[k - 1] + (step - prev).norm();
+        cum_var[k] = cum_var[last_valid] + sigma * sigma * dt * dt + imu_sigma * imu_sigma * dt * dt;
+      } else if (dvl[k].valid) {
         // The trapezoid from the last valid sample: k - 1, or the far side of a gap.
         const Eigen::Vector3d step = 0.5 * (v_world[last_valid] + v_world[k]) * dt;
         advance(step);
         cum_dist[k] = cum_dist[last_valid] + step.norm();
-        cum_var[k] = cum_var[last_valid] + sigma * sigma * dt * dt + (last_valid + 1 < k ? gap_var : 0.0);
+        cum_var[k] = cum_var[last_valid] + sigma * sigma * dt * dt + (closes_gap ? gap_var : 0.0);
       } else {
         // In a gap: the last valid velocity held, its error growing with the gap.
         const Eigen::Vector3d step = v_world[last_valid] * dt;

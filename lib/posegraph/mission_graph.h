@@ -58,12 +58,21 @@ struct FixSample {
   std::string source;      // "usbl", "lbl", "gnss", "manual", ... (lower case)
 };
 
+// Specific force (what an accelerometer measures: acceleration minus gravity) in body axes, m/s^2: the
+// IMU's rotation to the body removed (its lever arm is not: the centripetal terms of a slow vehicle's
+// turns are below a tactical IMU's bias, and the gap bridge below removes a constant error).
+struct ImuSample {
+  std::uint64_t stamp_ns = 0;
+  Eigen::Vector3d f_body_mps2 = Eigen::Vector3d::Zero();
+};
+
 // Each vector sorted by stamp (build_mission_graph sorts a copy otherwise).
 struct MissionInputs {
   std::vector<DvlSample> dvl;
   std::vector<AttitudeSample> attitude;
   std::vector<DepthSample> depth;
   std::vector<FixSample> fixes;
+  std::vector<ImuSample> imu;  // one IMU (MissionGraphOptions::imu_gap_bridge)
   // Objects the sonars saw (side-scan detections, tracks), in body axes at their stamps: landmark
   // observations (MissionGraphOptions::use_landmarks).
   std::vector<LandmarkSighting> sightings;
@@ -81,6 +90,16 @@ struct MissionGraphOptions {
   // (sigma T_gap)^2 per axis), so that loop closures can move what the DVL did not measure. m/s; default
   // 0.1.
   double dvl_gap_sigma_mps = 0.1;
+  // Bridge a DVL gap with the IMU when its samples cover it: the accelerations a = R_world_body f + g are
+  // integrated from the velocity before the gap, and the velocity's drift is removed linearly in time so
+  // that it ends on the DVL's velocity after the gap (a constant accelerometer bias, a constant attitude
+  // error's gravity leak or a wrong g leave no error); the gap then carries (imu_gap_sigma_mps T_gap)^2
+  // instead. Default true (a mission without IMU samples is bridged by interpolation as above).
+  bool imu_gap_bridge = true;
+  double imu_gap_sigma_mps = 0.03;  // m/s; default 0.03 (see docs/slam/missions.md, "DVL gaps")
+  // The largest spacing of IMU samples inside a gap for the bridge to be used, seconds; default 0.1.
+  double imu_max_spacing_s = 0.1;
+  double gravity_mps2 = 9.80665;  // g in world NED (0, 0, g); default standard gravity
   // Rotation noise of the odometry on top of the two AHRS readings' sigmas, rad/sqrt(s) per axis;
   // default 1e-4 (0.0057 deg/sqrt(s)).
   double heading_random_walk_rad_per_sqrt_s = 1e-4;
@@ -163,6 +182,8 @@ struct MissionGraph {
   std::size_t fixes_skipped = 0;               // no DVL sample within fix_max_time_offset_s
   std::size_t fixes_default_covariance = 0;    // covariance replaced by fix_default_sigma_m
   bool dead_reckoning_started_at_fix = false;  // else at the world origin
+  std::size_t dvl_gaps = 0;                    // runs of DVL samples without bottom lock, closed by a lock
+  std::size_t dvl_gaps_bridged_by_imu = 0;     // of which the IMU bridged (imu_gap_bridge)
   LandmarkAssociation landmarks;
   // Parallel to graph.landmarks().
   std::vector<LandmarkInfo> landmark_info;

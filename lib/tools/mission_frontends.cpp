@@ -115,6 +115,24 @@ std::optional<std::string> CameraFrontendOptions::check() const {
   return registration.check();
 }
 
+std::size_t remove_inconsistent_camera_constraints(posegraph::PoseGraph& graph, double max_chi2) {
+  auto& constraints = graph.camera_constraints;
+  const auto before = constraints.size();
+  std::erase_if(constraints, [&](const posegraph::CameraFactor& f) {
+    const auto* from = graph.find_pose(f.from);
+    const auto* to = graph.find_pose(f.to);
+    if (!from || !to) return false;  // the solver names a factor on a missing pose
+    const vision::FiveDof now = vision::five_dof_of(geo::relative(from->T_world_body, to->T_world_body));
+    Eigen::Matrix<double, 5, 1> r;
+    r(0) = std::remainder(f.azimuth_rad - now.azimuth_rad, 2 * M_PI);
+    r(1) = f.elevation_rad - now.elevation_rad;
+    const Eigen::AngleAxisd d(now.q_from_to.conjugate() * f.q_from_to);
+    r.tail<3>() = d.angle() * d.axis();
+    return !(r.dot(f.information * r) <= max_chi2);
+  });
+  return before - constraints.size();
+}
+
 FrontendReport& operator+=(FrontendReport& total, const FrontendReport& round) {
   total.camera_frames = std::max(total.camera_frames, round.camera_frames);
   total.camera_candidates += round.camera_candidates;

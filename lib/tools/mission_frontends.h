@@ -52,7 +52,8 @@ struct FrontendReport {
   std::size_t camera_frames = 0;                         // keyframes with an image
   std::size_t camera_candidates = 0;                     // pairs registered
   std::size_t camera_accepted = 0;                       // constraints added
-  std::map<std::string, std::size_t> camera_rejections;  // by RegistrationStatus
+  std::map<std::string, std::size_t> camera_rejections;  // by RegistrationStatus, and
+                                                         // "inconsistent_with_solution" (removed after)
   double camera_seconds = 0.0;
 };
 
@@ -69,5 +70,13 @@ FrontendReport add_camera_constraints(const std::string& auv_path, posegraph::Po
 
 // Totals of several rounds.
 FrontendReport& operator+=(FrontendReport& total, const FrontendReport& round);
+
+// After a solve: the camera constraints that disagree with the solution, chi^2 of their 5-DOF residual at
+// the current poses (with their own information) above max_chi2, are removed from the graph, and their
+// count returned. Registration checks a constraint against the navigation's prior, which is loose; the
+// solution, which every other constraint holds, is not: a wrong constraint whose matches happened to be
+// consistent stands out there (one of 80 on the hull inspection, 9 sigma off in elevation). Solve again
+// when any was removed. Default 20.5: the 99.9 % quantile of chi-square with 5 dof.
+std::size_t remove_inconsistent_camera_constraints(posegraph::PoseGraph& graph, double max_chi2 = 20.5);
 
 }  // namespace auvkit::tools

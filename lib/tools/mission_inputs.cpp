@@ -201,6 +201,7 @@ posegraph::MissionInputs read_mission_inputs(const std::string& auv_path, std::s
   std::vector<Attitude> atts;
   std::vector<Depth> depths;
   std::vector<PositionFix> fixes;
+  std::vector<Imu> imus;
   std::optional<msg::MissionMetadata> mission;
   std::map<std::string, Mount, std::less<>> mounts;
 
@@ -241,6 +242,8 @@ posegraph::MissionInputs read_mission_inputs(const std::string& auv_path, std::s
       parse_or_throw(depths.emplace_back());
     } else if (schema == "auvkit.PositionFix") {
       parse_or_throw(fixes.emplace_back());
+    } else if (schema == "auvkit.Imu") {
+      parse_or_throw(imus.emplace_back());
     } else if (!options.sightings) {
       continue;
     } else if (schema == "auvkit.Detections" && std::regex_search(view.channel->topic, detections_re)) {
@@ -340,6 +343,25 @@ posegraph::MissionInputs read_mission_inputs(const std::string& auv_path, std::s
   }
   sort_by_stamp(out.dvl);
   if (no_lock > 0) add_note(std::to_string(no_lock) + " DVL samples without bottom lock (not integrated)");
+
+  // IMU: the specific force in body axes, f_body = R_body_imu f_imu, from the first IMU sensor only (a
+  // second one would interleave its own biases).
+  if (!imus.empty()) {
+    const std::string sensor = imus.front().sensor();
+    std::size_t other = 0;
+    for (const auto& m : imus) {
+      if (m.sensor() != sensor) {
+        ++other;
+        continue;
+      }
+      const Mount mount = mount_for(m.sensor(), m.frame_id());
+      const auto& f = m.linear_acceleration_mps2();
+      out.imu.push_back({m.stamp_ns(), mount.q_body_sensor * Eigen::Vector3d(f.x(), f.y(), f.z())});
+    }
+    sort_by_stamp(out.imu);
+    if (other > 0)
+      add_note(std::to_string(other) + " IMU samples of other sensors than " + sensor + " not used");
+  }
 
   // Depth of the sensor origin = z_body + (R_world_body r)_z.
   for (const auto& d : depths) {

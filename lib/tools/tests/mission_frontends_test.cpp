@@ -36,18 +36,15 @@ namespace {
 
 std::string tool(const std::string& name) { return testing::shell_quote(testing::tool_path(name)); }
 
-// The hull scenario without the sensors this test does not read (FLS, profiler, IMU), written to dir.
-std::filesystem::path camera_scenario(const testing::TempDir& dir) {
+// The hull scenario without the sensors a test does not read, written to dir.
+std::filesystem::path hull_scenario(const testing::TempDir& dir, const std::set<std::string>& dropped) {
   std::ifstream file(testing::source_dir() / "data-samples/scenarios/hull_inspection.json");
   auto j = nlohmann::json::parse(file, nullptr, true, /*ignore_comments=*/true);
   nlohmann::json sensors = nlohmann::json::array();
-  for (const auto& s : j["sensors"]) {
-    const std::string type = s["type"];
-    if (type == "fls" || type == "profiler" || type == "imu") continue;
-    sensors.push_back(s);
-  }
+  for (const auto& s : j["sensors"])
+    if (!dropped.contains(s["type"].get<std::string>())) sensors.push_back(s);
   j["sensors"] = sensors;
-  const auto path = dir / "hull_camera.json";
+  const auto path = dir / "hull.json";
   std::ofstream(path) << j.dump(2);
   return path;
 }
@@ -117,12 +114,52 @@ TEST(CameraFrontendOptions, DefaultsValidateAndBadValuesAreNamed) {
   EXPECT_NE(o.check().value_or("").find("not a regular expression"), std::string::npos);
 }
 
+// The hull's transits round its ends have no bottom lock: the IMU bridges them (MissionGraphOptions::
+// imu_gap_bridge) where interpolating between the velocities either side cannot follow the turn.
+TEST(MissionGraph, HullInspectionImuBridgesTheDvlGaps) {
+  testing::TempDir dir;
+  const std::filesystem::path auv = dir / "hull.auv";
+  const auto r =
+      testing::run_command(tool("auv-sim") + " " +
+                           testing::shell_quote(hull_scenario(dir, {"fls", "profiler", "camera"}).string()) +
+                           " -q -o " + testing::shell_quote(auv.string()));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto inputs = read_mission_inputs(auv.string());
+  ASSERT_FALSE(inputs.imu.empty());
+  core::RunSummary read_summary("test");
+  const eval::Trajectory truth = read_trajectory(auv.string(), "/truth/pose", read_summary);
+  eval::TrajectoryEvalOptions eo;
+  eo.alignment = eval::Alignment::kFourDof;
+  auto solve = [&](bool bridge) {
+    posegraph::MissionGraphOptions mo;
+    mo.keyframe_max_interval_s = 4.0;
+    mo.imu_gap_bridge = bridge;
+    auto mg = posegraph::build_mission_graph(inputs, mo);
+    eval::Trajectory dr;
+    for (const auto& [t, T] : mg.dead_reckoning) dr.push_back({t, T});
+    const auto dr_ate = eval::evaluate_trajectory(dr, truth, eo).ate;
+    EXPECT_TRUE(slam::optimize(mg.graph).converged);
+    const auto ate = eval::evaluate_trajectory(keyframes_of(mg.graph), truth, eo).ate;
+    std::cout << (bridge ? "IMU bridge:    " : "interpolation: ") << mg.dvl_gaps << " gaps, "
+              << mg.dvl_gaps_bridged_by_imu << " bridged; dead reckoning ATE " << dr_ate.translation_m.rmse
+              << " m (max " << dr_ate.translation_m.max << "), solved " << ate.translation_m.rmse
+              << " m (max " << ate.translation_m.max << ")\n";
+    return std::pair{mg, ate};
+  };
+  const auto [interpolated, ate_interpolated] = solve(false);
+  const auto [bridged, ate_bridged] = solve(true);
+  EXPECT_EQ(interpolated.dvl_gaps_bridged_by_imu, 0u);
+  EXPECT_GT(bridged.dvl_gaps, 0u);
+  EXPECT_EQ(bridged.dvl_gaps_bridged_by_imu, bridged.dvl_gaps);
+  EXPECT_LT(ate_bridged.translation_m.rmse, 0.7 * ate_interpolated.translation_m.rmse);
+}
+
 TEST(CameraFrontend, HullInspectionCameraConstraintsAgreeWithTheTruth) {
   testing::TempDir dir;
   std::filesystem::path auv = dir / "hull.auv";
-  const auto r =
-      testing::run_command(tool("auv-sim") + " " + testing::shell_quote(camera_scenario(dir).string()) +
-                           " -q -o " + testing::shell_quote(auv.string()));
+  const auto r = testing::run_command(tool("auv-sim") + " " +
+                                      testing::shell_quote(hull_scenario(dir, {"fls", "profiler"}).string()) +
+                                      " -q -o " + testing::shell_quote(auv.string()));
   ASSERT_EQ(r.exit_code, 0) << r.err;
 
   posegraph::MissionGraphOptions mo;
@@ -156,6 +193,12 @@ TEST(CameraFrontend, HullInspectionCameraConstraintsAgreeWithTheTruth) {
     if (r.camera_accepted == 0) break;
     const auto solved = slam::optimize(mg.graph);
     ASSERT_TRUE(solved.converged) << solved.termination;
+    if (const auto removed = remove_inconsistent_camera_constraints(mg.graph)) {
+      std::cout << "  removed " << removed << " inconsistent with the solution\n";
+      report.camera_accepted -= removed;
+      report.camera_rejections["inconsistent_with_solution"] += removed;
+      ASSERT_TRUE(slam::optimize(mg.graph).converged);
+    }
   }
   // Every accepted constraint against the truth: its 5-DOF measurement minus the true relative pose's,
   // as chi-square with the constraint's own information (5 dof: median 4.35 when the covariance is right).
@@ -209,13 +252,13 @@ TEST(CameraFrontend, HullInspectionCameraConstraintsAgreeWithTheTruth) {
               << "median " << revisit_nav[revisit_nav.size() / 2] << " m, max " << revisit_nav.back()
               << " m; with camera median " << revisit_cam[revisit_cam.size() / 2] << " m, max "
               << revisit_cam.back() << " m\n";
-  // Measured (docs/slam/missions.md): 80 of 609 pairs accepted; against the truth chi2 median 1.13, max
-  // 7.35, worst baseline direction 1.8 deg: every constraint right and its covariance still conservative (a
-  // right one gives a median of 4.35). The revisit error falls from a median of 0.115 m (max 0.18) to
-  // 0.010 m (max 0.051): the strips come back onto each other within centimetres. The ATE stays at the
-  // navigation's (0.82 -> 0.83 m; 0.63 -> 0.65 m on the strips alone): what is left is the shape of the
-  // whole loop round the hull, through the transits round its ends without bottom lock, where the camera
-  // sees open water and no constraint joins the two sides.
+  // Measured (docs/slam/missions.md), with the IMU bridging the DVL gaps: 80 of 601 pairs accepted, one
+  // removed as inconsistent with the solution (9 sigma off in elevation); against the truth the other 79
+  // have chi2 median 1.14, max 7.40, worst baseline direction 1.44 deg: right, and their covariance still
+  // conservative (a right one gives a median of 4.35). The revisit error falls from a median of 0.065 m
+  // (max 0.105) to 0.009 m (max 0.050): the strips come back onto each other within centimetres. The ATE
+  // stays at the navigation's, 0.098 -> 0.110 m: the camera joins strips of one side, and the two sides
+  // are joined only through the transits round the hull's ends.
   EXPECT_GT(report.camera_accepted, 40u);
   ASSERT_EQ(truth_chi2.size(), mg.graph.camera_constraints.size());
   EXPECT_LT(truth_chi2.back(), 20.5);  // chi-square 5 dof at 99.9 %: no wrong constraint accepted
