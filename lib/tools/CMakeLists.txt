@@ -72,9 +72,9 @@ endif()
 # slam-batch drives the Ceres back end (lib/slam): a heavy module of its own.
 if(TARGET auvkit::slam)
   auvkit_add_module(tools_slam KIND HEAVY
-    SOURCES graph_message.cpp mission_frontends.cpp mission_inputs.cpp slam_batch.cpp
+    SOURCES graph_message.cpp mission_frontends.cpp mission_inputs.cpp mission_sonar.cpp slam_batch.cpp
     DEPS auvkit::tools auvkit::msg auvkit::log auvkit::proto auvkit::geo auvkit::core auvkit::posegraph
-         auvkit::slam auvkit::vision)
+         auvkit::slam auvkit::vision auvkit::frontend)
 endif()
 
 # map-export and the exporters it drives link GDAL (lib/export): a heavy module of its own, so that the
@@ -127,4 +127,8 @@ if(AUVKIT_BUILD_TESTS AND TARGET auvkit::tools_slam)
   auvkit_add_test(mission_frontends_tests SOURCES tests/mission_frontends_test.cpp
     DEPS auvkit::tools_slam auvkit::eval auvkit::slam auvkit::posegraph auvkit::proto nlohmann_json::nlohmann_json)
   add_dependencies(mission_frontends_tests auv-sim)
+  # Sonar (NDT) loop closures on a simulated FLS loop over a rocky seabed, scored against /truth/pose.
+  auvkit_add_test(mission_sonar_tests SOURCES tests/mission_sonar_test.cpp
+    DEPS auvkit::tools_slam auvkit::eval auvkit::slam auvkit::posegraph auvkit::proto nlohmann_json::nlohmann_json)
+  add_dependencies(mission_sonar_tests auv-sim slam-batch)
 endif()

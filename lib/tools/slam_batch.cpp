@@ -27,6 +27,7 @@
 #include "tools/log_reader.h"
 #include "tools/mission_frontends.h"
 #include "tools/mission_inputs.h"
+#include "tools/mission_sonar.h"
 
 namespace auvkit::tools {
 namespace {
@@ -539,6 +540,16 @@ core::ToolSpec mission_spec() {
       "m/s");
   num("dvl_gap_sigma", "dvl-gap-sigma", d.dvl_gap_sigma_mps,
       "velocity error over a gap without bottom lock (the motion across it is interpolated)", "m/s");
+  t.add({.key = "imu_gap",
+         .flag = "imu-gap",
+         .type = OptionType::kChoice,
+         .default_value = "auto",
+         .help =
+             "bridge a DVL gap with the IMU's accelerations, corrected to end on the DVL's velocity: auto "
+             "(when the file has auvkit.Imu samples covering the gap) or off (interpolate)",
+         .choices = {"auto", "off"}});
+  num("imu_gap_sigma", "imu-gap-sigma", d.imu_gap_sigma_mps, "velocity error over a gap the IMU bridges",
+      "m/s");
   num("heading_random_walk", "heading-random-walk", d.heading_random_walk_rad_per_sqrt_s,
       "heading random walk added to the odometry's rotation noise", "rad/sqrt(s)");
   t.add({.key = "no_fixes",
@@ -640,6 +651,50 @@ core::ToolSpec mission_spec() {
          .default_value = "3",
          .help = "rounds of proposing, registering and solving (each at the last round's solution)",
          .min = 1});
+  const SonarFrontendOptions sd;
+  t.add({.key = "sonar",
+         .flag = "sonar",
+         .type = OptionType::kChoice,
+         .default_value = "auto",
+         .help = "3-DOF planar loop closures by NDT between keyframes whose imaging-sonar fans overlap: auto "
+                 "(when the file has auvkit.ImagingPing frames) or off",
+         .choices = {"auto", "off"}});
+  t.add({.key = "sonar_topics",
+         .flag = "sonar-topics",
+         .type = OptionType::kString,
+         .default_value = sd.topics,
+         .help = "auvkit.ImagingPing topics of the imaging sonars (regex, searched)",
+         .unit = "REGEX"});
+  t.add({.key = "sonar_plane",
+         .flag = "sonar-plane",
+         .type = OptionType::kChoice,
+         .default_value = sd.plane,
+         .help =
+             "where the sonar returns lie: seabed (at the DVL's altitude below the vehicle) or hull (at the "
+             "DVL's range above it)",
+         .choices = {"seabed", "hull"}});
+  t.add({.key = "sonar_candidates",
+         .flag = "sonar-candidates",
+         .type = OptionType::kInt,
+         .default_value = std::to_string(sd.candidates_per_keyframe),
+         .help = "the k partners with the largest predicted fan overlap registered per keyframe",
+         .min = 1});
+  t.add({.key = "sonar_min_overlap",
+         .flag = "sonar-min-overlap",
+         .type = OptionType::kDouble,
+         .default_value = "0.3",
+         .help = "predicted overlap of two fans on the plane a pair needs to be registered (fraction of the "
+                 "smaller fan)",
+         .min = 0.0,
+         .max = 1.0});
+  num("sonar_separation", "sonar-separation", sd.min_time_separation_s,
+      "keyframes nearer in time than this are left to the odometry", "s");
+  t.add({.key = "sonar_rounds",
+         .flag = "sonar-rounds",
+         .type = OptionType::kInt,
+         .default_value = "3",
+         .help = "rounds of proposing, registering and solving (each at the last round's solution)",
+         .min = 1});
   t.add({.key = "max_iterations",
          .flag = "max-iterations",
          .type = OptionType::kInt,
@@ -692,6 +747,7 @@ core::ExitCode run_mission(core::Invocation& inv) {
   summary.set("attitude_samples", inputs.attitude.size());
   summary.set("depth_samples", inputs.depth.size());
   summary.set("fixes", inputs.fixes.size());
+  summary.set("imu_samples", inputs.imu.size());
   summary.set("sightings", inputs.sightings.size());
   if (!notes.empty() && !inv.quiet) std::cerr << inv.tool << ": " << notes << "\n";
 
@@ -700,6 +756,8 @@ core::ExitCode run_mission(core::Invocation& inv) {
   mo.keyframe_max_interval_s = inv.options.get_double("keyframe_interval");
   mo.dvl_sigma_mps = inv.options.get_double("dvl_sigma");
   mo.dvl_gap_sigma_mps = inv.options.get_double("dvl_gap_sigma");
+  mo.imu_gap_bridge = inv.options.get_string("imu_gap") != "off";
+  mo.imu_gap_sigma_mps = inv.options.get_double("imu_gap_sigma");
   mo.heading_random_walk_rad_per_sqrt_s = inv.options.get_double("heading_random_walk");
   mo.use_fixes = !inv.options.get_bool("no_fixes");
   mo.use_landmarks = ro.sightings;
@@ -719,6 +777,8 @@ core::ExitCode run_mission(core::Invocation& inv) {
   summary.set("keyframes", mission.keyframes);
   summary.set("fixes_used", mission.fixes_used);
   summary.set("fixes_skipped", mission.fixes_skipped);
+  summary.set("dvl_gaps", mission.dvl_gaps);
+  summary.set("dvl_gaps_bridged_by_imu", mission.dvl_gaps_bridged_by_imu);
   {
     const auto& a = mission.landmarks;
     nlohmann::ordered_json j;
@@ -747,13 +807,22 @@ core::ExitCode run_mission(core::Invocation& inv) {
   co.min_predicted_overlap = inv.options.get_double("camera_min_overlap");
   co.min_time_separation_s = inv.options.get_double("camera_separation");
   if (auto e = co.check()) throw core::UsageError(*e);
+  SonarFrontendOptions sonar;
+  sonar.enabled = inv.options.get_string("sonar") != "off";
+  sonar.topics = inv.options.get_string("sonar_topics");
+  sonar.plane = inv.options.get_string("sonar_plane");
+  sonar.candidates_per_keyframe = static_cast<int>(inv.options.get_int("sonar_candidates"));
+  sonar.min_predicted_overlap = inv.options.get_double("sonar_min_overlap");
+  sonar.min_time_separation_s = inv.options.get_double("sonar_separation");
+  if (auto e = sonar.check()) throw core::UsageError(*e);
+  const bool frontends = co.enabled || sonar.enabled;
   slam::SolveReport report;
   try {
     // The front ends pair keyframes at the navigation's solution; the constraints they add are solved
     // again from there.
     slam::SolverOptions first = so;
     first.covariances = false;
-    report = slam::optimize(mission.graph, co.enabled ? first : so);
+    report = slam::optimize(mission.graph, frontends ? first : so);
     if (co.enabled) {
       // Rounds of register-then-solve: each solve moves the keyframes, bringing other overlapping pairs
       // into view; each pair is tried once.
@@ -764,6 +833,11 @@ core::ExitCode run_mission(core::Invocation& inv) {
         fr += r;
         if (r.camera_accepted == 0) break;
         report = slam::optimize(mission.graph, first);
+        if (const auto removed = remove_inconsistent_camera_constraints(mission.graph)) {
+          fr.camera_accepted -= removed;
+          fr.camera_rejections["inconsistent_with_solution"] += removed;
+          report = slam::optimize(mission.graph, first);
+        }
       }
       nlohmann::ordered_json j;
       j["frames"] = fr.camera_frames;
@@ -772,8 +846,29 @@ core::ExitCode run_mission(core::Invocation& inv) {
       j["rejected"] = fr.camera_rejections;
       j["seconds"] = fr.camera_seconds;
       summary.set("camera", j);
-      if (so.covariances) report = slam::optimize(mission.graph, so);
     }
+    if (sonar.enabled) {
+      SonarReport sr;
+      KeyPairs tried;
+      for (int round = 0; round < inv.options.get_int("sonar_rounds"); ++round) {
+        const SonarReport r = add_sonar_constraints(path, mission.graph, sonar, &tried);
+        sr += r;
+        if (r.accepted == 0) break;
+        report = slam::optimize(mission.graph, first);
+      }
+      nlohmann::ordered_json j;
+      j["frames"] = sr.frames;
+      j["frames_without_range"] = sr.frames_without_range;
+      j["points"] = sr.points;
+      j["off_plane"] = sr.off_plane;
+      j["near_edge"] = sr.near_edge;
+      j["candidates"] = sr.candidates;
+      j["accepted"] = sr.accepted;
+      j["rejected"] = sr.rejections;
+      j["seconds"] = sr.seconds;
+      summary.set("sonar", j);
+    }
+    if (frontends && so.covariances) report = slam::optimize(mission.graph, so);
   } catch (const core::InputError& e) {
     rethrow_naming(e, path);
   }
