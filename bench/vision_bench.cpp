@@ -1,6 +1,6 @@
 // Two-view camera registration (docs/slam/camera.md) beside OpenCV's own two-view pipeline, on the
 // rendered textured plane of lib/vision/tests/rendered_plane.h: 8 pairs of a downward camera 3 m above
-// the plane, baselines 0.3-0.7 m, yaw up to 15 deg, roll and pitch up to 3 deg (a seabed or a hull
+// the plane, baselines 0.3-0.7 m, yaw up to 20 deg, roll and pitch up to 3 deg (a seabed or a hull
 // patch seen twice). Each benchmark registers all 8 pairs per iteration and reports, besides the time,
 // its accuracy against the known poses in the body frame:
 //   rot_err_deg / rot_err_max_deg  angle of R_est^T R_true, mean and max over the registered pairs
@@ -16,6 +16,7 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/features2d.hpp>
 #include <random>

@@ -148,8 +148,8 @@ void median_filter(const ImageView& in, int window, Image& out, std::vector<floa
   if (window == 1) {
     for (int r = 0; r < in.rows; ++r) std::copy_n(in.row(r), in.cols, out.row(r));
   } else if ((window == 3 || window == 5) && in.rows >= window && in.cols >= window) {
-    // OpenCV's vectorised sorting networks: the same filter (borders replicated too; bench/detect_sss_bench
-    // checks the outputs are identical) 4 times faster at 3 x 3 and 85 times at 5 x 5 than ours below.
+    // OpenCV's vectorised sorting networks: the same filter (borders replicated too; image_ops_test checks
+    // it against sorting every window), 4 times faster at 3 x 3 and 85 times at 5 x 5 than ours below.
     const cv::Mat src(in.rows, in.cols, CV_32FC1, const_cast<float*>(in.data),
                       static_cast<std::size_t>(in.stride) * sizeof(float));
     cv::Mat dst(out.rows, out.cols, CV_32FC1, out.pixels.data());

@@ -172,7 +172,7 @@ std::optional<std::vector<Eigen::Vector3d>> imu_bridge(const std::vector<ImuSamp
   };
   // Coverage: a sample within max_spacing of both ends, and no wider hole in between.
   auto first = after(t0);
-  if (first != imu.begin()) --first;
+  if (first != imu.begin() && (first == imu.end() || first->stamp_ns > t0)) --first;
   auto last = after(t1);
   if (last == imu.end()) --last;
   if (std::abs(seconds_between(first->stamp_ns, t0)) > o.imu_max_spacing_s ||

@@ -8,6 +8,7 @@
 #include <memory>
 #include <set>
 #include <sstream>
+#include <stdexcept>
 #include <utility>
 
 #include "core/error.h"
@@ -213,8 +214,7 @@ class GlobalMap {
     for (std::size_t e = 0; e < entries_.size(); ++e) {
       if (entries_[e].id == id) return e;
     }
-    assert(false && "a submap's landmark has no map entry");
-    return 0;
+    throw std::logic_error("submap SLAM: a submap's landmark has no map entry");
   }
 
   void recompute_offsets() {

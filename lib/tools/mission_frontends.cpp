@@ -235,7 +235,8 @@ FrontendReport add_camera_constraints(const std::string& auv_path, posegraph::Po
     if (mount_it == mountings.end())
       throw core::InputError(auv_path, 0,
                              std::string(kStage) + topic + ": no auvkit.mounting." + stream.sensor +
-                                 " record (the camera's pose on the vehicle)");
+                                 " record (the camera's pose on the vehicle: record it with sonar-decode "
+                                 "--mounting, or run slam-batch mission with --camera off)");
     const msg::SensorMounting& m = mount_it->second;
     geo::SensorMounting mounting;
     mounting.sensor = m.sensor;

@@ -264,6 +264,9 @@ SonarReport add_sonar_constraints(const std::string& auv_path, posegraph::PoseGr
     }
   }
   // A damaged file keeps the frames before the damage; the caller reports the damage (it read the same file).
+  // Log order is not stamp order (median_range searches by stamp).
+  std::stable_sort(ranges.begin(), ranges.end(),
+                   [](const RangeSample& a, const RangeSample& b) { return a.stamp_ns < b.stamp_ns; });
 
   // Distance travelled along the keyframes, for the prior's drift.
   std::vector<double> travelled(keyframes.size(), 0.0);
@@ -277,7 +280,8 @@ SonarReport add_sonar_constraints(const std::string& auv_path, posegraph::PoseGr
     if (mount_it == mountings.end())
       throw core::InputError(auv_path, 0,
                              std::string(kStage) + topic + ": no auvkit.mounting." + stream.sensor +
-                                 " record (the sonar's pose on the vehicle)");
+                                 " record (the sonar's pose on the vehicle: record it with sonar-decode "
+                                 "--mounting, or run slam-batch mission with --sonar off)");
     const geo::SensorMounting sonar = mounting_of(mount_it->second);
 
     // Per keyframe index: points on the plane in the keyframe's level frame, and the fan's footprint there.

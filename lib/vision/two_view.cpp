@@ -211,7 +211,7 @@ std::vector<Match> match_constrained(const Features& from, const Features& to,
       const double a = Rx1.squaredNorm(), b = -Rx1.dot(x2), c = x2.squaredNorm();
       const double r0 = -Rx1.dot(t21), r1 = x2.dot(t21);
       const double det = a * c - b * b;
-      if (!(det > 1e-12 * a * c)) continue;  // parallel rays: no depth
+      if (!(det > 0.0)) continue;  // exactly parallel rays: no depth
       const double z1 = (c * r0 - b * r1) / det, z2 = (a * r1 - b * r0) / det;
       if (!(z1 >= options.min_depth_m && z2 >= options.min_depth_m)) continue;
       if (options.max_depth_m > 0.0 && (z1 > options.max_depth_m || z2 > options.max_depth_m)) continue;
