@@ -223,13 +223,13 @@ const char* to_string(NdtRejection r) {
     case NdtRejection::kNone:
       return "accepted";
     case NdtRejection::kTooFewPoints:
-      return "too few points";
+      return "too_few_points";
     case NdtRejection::kNoConvergence:
-      return "no convergence";
+      return "no_convergence";
     case NdtRejection::kLowScore:
-      return "low score";
+      return "low_score";
     case NdtRejection::kFewMatched:
-      return "few matched points";
+      return "few_matched_points";
   }
   return "?";
 }

@@ -130,6 +130,7 @@ enum class NdtRejection {
   kLowScore,       // normalised score below min_normalised_score
   kFewMatched,     // matched count or fraction below its threshold
 };
+// "accepted", "too_few_points", "no_convergence", "low_score", "few_matched_points" (summary keys).
 const char* to_string(NdtRejection r);
 
 struct NdtResult {

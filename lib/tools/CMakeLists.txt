@@ -72,7 +72,8 @@ endif()
 # slam-batch drives the Ceres back end (lib/slam): a heavy module of its own.
 if(TARGET auvkit::slam)
   auvkit_add_module(tools_slam KIND HEAVY
-    SOURCES graph_message.cpp mission_frontends.cpp mission_inputs.cpp mission_sonar.cpp slam_batch.cpp
+    SOURCES frontend_scan.cpp graph_message.cpp mission_frontends.cpp mission_inputs.cpp mission_sonar.cpp
+            slam_batch.cpp
     DEPS auvkit::tools auvkit::msg auvkit::log auvkit::proto auvkit::geo auvkit::core auvkit::posegraph
          auvkit::slam auvkit::vision auvkit::frontend)
 endif()

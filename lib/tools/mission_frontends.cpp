@@ -16,8 +16,7 @@
 #include "geo/rotation.h"
 #include "msg/metadata.h"
 #include "msg/proto_io.h"
-#include "tools/log_io.h"
-#include "tools/log_reader.h"
+#include "tools/frontend_scan.h"
 
 namespace auvkit::tools {
 namespace {
@@ -26,10 +25,6 @@ constexpr const char* kStage = "camera front end: ";
 
 std::uint64_t stamp_of(const google::protobuf::Timestamp& t) {
   return static_cast<std::uint64_t>(t.seconds()) * 1000000000ULL + static_cast<std::uint64_t>(t.nanos());
-}
-
-double seconds_between(std::uint64_t a, std::uint64_t b) {
-  return a >= b ? static_cast<double>(a - b) * 1e-9 : static_cast<double>(b - a) * 1e-9;
 }
 
 // One image per keyframe (the nearest in time), kept only while it is the nearest seen so far.
@@ -49,19 +44,14 @@ std::string camera_base(const std::string& topic, std::string_view suffix) {
   return topic.ends_with(suffix) ? topic.substr(0, topic.size() - suffix.size()) : topic;
 }
 
-// The DVL's range to its lock target near each keyframe (altitude_m: along the DVL's z axis).
-struct RangeSample {
-  std::uint64_t stamp_ns = 0;
-  double range_m = 0.0;
-};
-
-double nearest_range(const std::vector<RangeSample>& ranges, std::uint64_t t, double fallback_m) {
+// The DVL's range to its lock target nearest t (within 5 s), else fallback_m.
+double nearest_range(const std::vector<DvlRange>& ranges, std::uint64_t t, double fallback_m) {
   if (ranges.empty()) return fallback_m;
   auto it = std::lower_bound(ranges.begin(), ranges.end(), t,
-                             [](const RangeSample& r, std::uint64_t x) { return r.stamp_ns < x; });
+                             [](const DvlRange& r, std::uint64_t x) { return r.stamp_ns < x; });
   if (it == ranges.end()) return ranges.back().range_m;
-  if (it != ranges.begin() && seconds_between((it - 1)->stamp_ns, t) < seconds_between(it->stamp_ns, t)) --it;
-  return seconds_between(it->stamp_ns, t) < 5.0 ? it->range_m : fallback_m;
+  if (it != ranges.begin() && seconds_apart((it - 1)->stamp_ns, t) < seconds_apart(it->stamp_ns, t)) --it;
+  return seconds_apart(it->stamp_ns, t) < 5.0 ? it->range_m : fallback_m;
 }
 
 // Fraction of image i's pixels whose scene point (at depth_i along i's optical axis) image j sees too.
@@ -148,79 +138,50 @@ FrontendReport add_camera_constraints(const std::string& auv_path, posegraph::Po
   FrontendReport report;
   if (!options.enabled) return report;
   const auto& poses = graph.poses();
-  std::vector<std::pair<std::uint64_t, std::size_t>> keyframes;  // (stamp, slot), by stamp
-  for (std::size_t s = 0; s < poses.size(); ++s)
-    if (poses[s].stamp_ns) keyframes.emplace_back(*poses[s].stamp_ns, s);
-  std::sort(keyframes.begin(), keyframes.end());
+  const KeyframeStamps keyframes = keyframe_stamps(graph);
   if (keyframes.size() < 2) return report;
 
   const std::regex topics_re(options.topics);
   std::map<std::string, CameraStream> streams;                // by image topic
   std::map<std::string, vision::PinholeCamera> calibrations;  // by camera_base()
-  std::map<std::string, msg::SensorMounting> mountings;
-  std::vector<RangeSample> ranges;
-  LogInput input(auv_path);
-  FilteredReader::Callbacks callbacks;
-  callbacks.metadata = [&](const log::Metadata& record) {
-    if (record.name.starts_with(msg::kMountingRecordPrefix)) {
-      const auto m = msg::SensorMounting::from_metadata(record.name, record.metadata);
-      mountings[m.sensor] = m;
-    }
-  };
-  FilteredReader reader(input, {}, true, callbacks);
-  log::MessageView view;
-  auto parse_or_throw = [&](google::protobuf::Message& m) {
-    if (!msg::parse(view, m))
-      throw core::InputError(auv_path, view.offset,
-                             std::string(kStage) + "a " + view.schema->name + " message on " +
-                                 view.channel->topic + " does not parse");
-  };
-  while (reader.next(view)) {
-    if (!view.schema || !view.channel) continue;
-    const std::string& topic = view.channel->topic;
-    const std::string_view schema = view.schema->name;
-    if (schema == "auvkit.DvlVelocity") {
-      DvlVelocity dvl;
-      parse_or_throw(dvl);
-      if (dvl.has_altitude_m() && std::isfinite(dvl.altitude_m()) && dvl.altitude_m() > 0)
-        ranges.push_back({dvl.stamp_ns(), dvl.altitude_m()});
-    } else if (schema == "foxglove.CameraCalibration" && topic.ends_with("/calibration")) {
-      const std::string base = camera_base(topic, "/calibration");
-      if (calibrations.contains(base)) continue;  // the first one; a camera's intrinsics do not change
-      foxglove::CameraCalibration calibration;
-      parse_or_throw(calibration);
-      try {
-        calibrations[base] = vision::PinholeCamera::from_calibration(
-            static_cast<int>(calibration.width()), static_cast<int>(calibration.height()),
-            {calibration.k().data(), static_cast<std::size_t>(calibration.k_size())},
-            {calibration.d().data(), static_cast<std::size_t>(calibration.d_size())});
-      } catch (const core::UsageError& e) {
-        throw core::InputError(auv_path, view.offset, std::string(kStage) + topic + ": " + e.what());
-      }
-    } else if (schema == "foxglove.RawImage" && std::regex_search(topic, topics_re)) {
-      CameraStream& stream = streams[topic];
-      if (stream.frames.empty()) stream.frames.resize(poses.size());
-      foxglove::RawImage image;
-      parse_or_throw(image);
-      const std::uint64_t t = stamp_of(image.timestamp());
-      auto it = std::lower_bound(keyframes.begin(), keyframes.end(), std::make_pair(t, std::size_t{0}));
-      for (auto c : {it, it == keyframes.begin() ? it : it - 1}) {
-        if (c == keyframes.end()) continue;
-        const double offset = seconds_between(c->first, t);
-        KeyframeImage& slot = stream.frames[c->second];
-        if (offset <= options.max_frame_offset_s && offset < slot.offset_s) {
-          if (image.encoding() != "mono8" || image.step() < image.width() ||
-              image.data().size() < static_cast<std::size_t>(image.step()) * image.height())
-            throw core::InputError(
-                auv_path, view.offset,
-                std::string(kStage) + topic + ": image is not mono8 of step x height bytes");
-          slot = {t, offset, image};
+  const FrontendScan scan = scan_for_frontend(
+      auv_path, kStage, [&](const log::MessageView& view, const ParseMessage& parse_or_throw) {
+        const std::string& topic = view.channel->topic;
+        const std::string_view schema = view.schema->name;
+        if (schema == "foxglove.CameraCalibration" && topic.ends_with("/calibration")) {
+          const std::string base = camera_base(topic, "/calibration");
+          if (calibrations.contains(base)) return;  // the first one; a camera's intrinsics do not change
+          foxglove::CameraCalibration calibration;
+          parse_or_throw(calibration);
+          try {
+            calibrations[base] = vision::PinholeCamera::from_calibration(
+                static_cast<int>(calibration.width()), static_cast<int>(calibration.height()),
+                {calibration.k().data(), static_cast<std::size_t>(calibration.k_size())},
+                {calibration.d().data(), static_cast<std::size_t>(calibration.d_size())});
+          } catch (const core::UsageError& e) {
+            throw core::InputError(auv_path, view.offset, std::string(kStage) + topic + ": " + e.what());
+          }
+        } else if (schema == "foxglove.RawImage" && std::regex_search(topic, topics_re)) {
+          CameraStream& stream = streams[topic];
+          if (stream.frames.empty()) stream.frames.resize(poses.size());
+          foxglove::RawImage image;
+          parse_or_throw(image);
+          const std::uint64_t t = stamp_of(image.timestamp());
+          for (const auto& [slot_index, offset] : keyframes_near(keyframes, t, options.max_frame_offset_s)) {
+            KeyframeImage& slot = stream.frames[slot_index];
+            if (offset < slot.offset_s) {
+              if (image.encoding() != "mono8" || image.step() < image.width() ||
+                  image.data().size() < static_cast<std::size_t>(image.step()) * image.height())
+                throw core::InputError(
+                    auv_path, view.offset,
+                    std::string(kStage) + topic + ": image is not mono8 of step x height bytes");
+              slot = {t, offset, image};
+            }
+          }
+          if (stream.sensor.empty()) stream.sensor = image.frame_id();
         }
-      }
-      if (stream.sensor.empty()) stream.sensor = image.frame_id();
-    }
-  }
-  // A damaged file keeps the images before the damage; the caller reports the damage (it read the same file).
+      });
+  const std::vector<DvlRange>& ranges = scan.dvl_ranges;
 
   const auto start = std::chrono::steady_clock::now();
   for (auto& [topic, stream] : streams) {
@@ -231,17 +192,8 @@ FrontendReport add_camera_constraints(const std::string& auv_path, posegraph::Po
       throw core::InputError(auv_path, 0,
                              std::string(kStage) + topic + " has images but no " + base +
                                  "/calibration (foxglove.CameraCalibration)");
-    const auto mount_it = mountings.find(stream.sensor);
-    if (mount_it == mountings.end())
-      throw core::InputError(auv_path, 0,
-                             std::string(kStage) + topic + ": no auvkit.mounting." + stream.sensor +
-                                 " record (the camera's pose on the vehicle: record it with sonar-decode "
-                                 "--mounting, or run slam-batch mission with --camera off)");
-    const msg::SensorMounting& m = mount_it->second;
-    geo::SensorMounting mounting;
-    mounting.sensor = m.sensor;
-    mounting.lever_arm_body_m = Eigen::Vector3d(m.x_m, m.y_m, m.z_m);
-    mounting.q_body_sensor = geo::from_roll_pitch_yaw(m.roll_rad, m.pitch_rad, m.yaw_rad);
+    const geo::SensorMounting mounting =
+        mounting_for(scan, auv_path, kStage, topic, stream.sensor, "camera", "--camera off");
     const geo::Pose3 T_body_camera = mounting.T_body_sensor();
     const vision::PinholeCamera& camera = calibration->second;
     // SIFT once per keyframe, on first use (a keyframe is registered against several partners).
@@ -287,7 +239,7 @@ FrontendReport add_camera_constraints(const std::string& auv_path, posegraph::Po
       for (std::size_t b = a + 1; b < keyframes.size(); ++b) {
         const std::size_t slot_b = keyframes[b].second;
         if (stream.frames[slot_b].image.data().empty()) continue;
-        if (seconds_between(keyframes[a].first, keyframes[b].first) < options.min_time_separation_s) continue;
+        if (seconds_apart(keyframes[a].first, keyframes[b].first) < options.min_time_separation_s) continue;
         if (tried && tried->contains({poses[slot_a].id, poses[slot_b].id})) continue;
         const geo::Pose3 T_world_cb = poses[slot_b].T_world_body * T_body_camera;
         const double overlap = predicted_overlap(camera, T_world_ca.inverse() * T_world_cb, depth_a);

@@ -348,19 +348,27 @@ posegraph::MissionInputs read_mission_inputs(const std::string& auv_path, std::s
   // second one would interleave its own biases).
   if (!imus.empty()) {
     const std::string sensor = imus.front().sensor();
-    std::size_t other = 0;
+    std::size_t other = 0, unusable = 0;
     for (const auto& m : imus) {
       if (m.sensor() != sensor) {
         ++other;
         continue;
       }
-      const Mount mount = mount_for(m.sensor(), m.frame_id());
       const auto& f = m.linear_acceleration_mps2();
-      out.imu.push_back({m.stamp_ns(), mount.q_body_sensor * Eigen::Vector3d(f.x(), f.y(), f.z())});
+      const Eigen::Vector3d f_imu(f.x(), f.y(), f.z());
+      if (!m.has_linear_acceleration_mps2() || !f_imu.allFinite()) {
+        ++unusable;  // a hole in the samples: a gap across it is interpolated instead of bridged
+        continue;
+      }
+      const Mount mount = mount_for(m.sensor(), m.frame_id());
+      out.imu.push_back({m.stamp_ns(), mount.q_body_sensor * f_imu});
     }
     sort_by_stamp(out.imu);
     if (other > 0)
       add_note(std::to_string(other) + " IMU samples of other sensors than " + sensor + " not used");
+    if (unusable > 0)
+      add_note(std::to_string(unusable) + " IMU samples of " + sensor +
+               " without a finite specific force (not used)");
   }
 
   // Depth of the sensor origin = z_body + (R_world_body r)_z.

@@ -19,18 +19,13 @@
 #include "geo/rotation.h"
 #include "msg/metadata.h"
 #include "msg/proto_io.h"
-#include "tools/log_io.h"
-#include "tools/log_reader.h"
+#include "tools/frontend_scan.h"
 #include "tools/sample_arrays.h"
 
 namespace auvkit::tools {
 namespace {
 
 constexpr const char* kStage = "sonar front end: ";
-
-double seconds_between(std::uint64_t a, std::uint64_t b) {
-  return a >= b ? static_cast<double>(a - b) * 1e-9 : static_cast<double>(b - a) * 1e-9;
-}
 
 // The features of the frame nearest a keyframe (polar pixels: projected once the mounting is known).
 struct KeyframeFrame {
@@ -50,36 +45,21 @@ struct SonarStream {
   std::vector<KeyframeFrame> frames;  // per graph pose slot
 };
 
-struct RangeSample {
-  std::uint64_t stamp_ns = 0;
-  double range_m = 0.0;
-  std::string sensor;
-};
-
 // The median DVL range within window_s of t (and the sensor of the sample nearest t), or nullopt.
-std::optional<RangeSample> median_range(const std::vector<RangeSample>& ranges, std::uint64_t t,
-                                        double window_s) {
+std::optional<DvlRange> median_range(const std::vector<DvlRange>& ranges, std::uint64_t t, double window_s) {
   const auto window_ns = static_cast<std::uint64_t>(window_s * 1e9);
   auto lo = std::lower_bound(ranges.begin(), ranges.end(), t > window_ns ? t - window_ns : 0,
-                             [](const RangeSample& r, std::uint64_t x) { return r.stamp_ns < x; });
+                             [](const DvlRange& r, std::uint64_t x) { return r.stamp_ns < x; });
   std::vector<double> values;
-  std::optional<RangeSample> nearest;
+  std::optional<DvlRange> nearest;
   for (auto it = lo; it != ranges.end() && it->stamp_ns <= t + window_ns; ++it) {
     values.push_back(it->range_m);
-    if (!nearest || seconds_between(it->stamp_ns, t) < seconds_between(nearest->stamp_ns, t)) nearest = *it;
+    if (!nearest || seconds_apart(it->stamp_ns, t) < seconds_apart(nearest->stamp_ns, t)) nearest = *it;
   }
   if (values.empty()) return std::nullopt;
   std::nth_element(values.begin(), values.begin() + values.size() / 2, values.end());
   nearest->range_m = values[values.size() / 2];
   return nearest;
-}
-
-geo::SensorMounting mounting_of(const msg::SensorMounting& m) {
-  geo::SensorMounting g;
-  g.sensor = m.sensor;
-  g.lever_arm_body_m = Eigen::Vector3d(m.x_m, m.y_m, m.z_m);
-  g.q_body_sensor = geo::from_roll_pitch_yaw(m.roll_rad, m.pitch_rad, m.yaw_rad);
-  return g;
 }
 
 // The level frame's pose in the world as PlanarFactor sees it: (x, y, heading).
@@ -186,87 +166,53 @@ SonarReport add_sonar_constraints(const std::string& auv_path, posegraph::PoseGr
   if (!options.enabled) return report;
   const auto start = std::chrono::steady_clock::now();
   const auto& poses = graph.poses();
-  std::vector<std::pair<std::uint64_t, std::size_t>> keyframes;  // (stamp, slot), by stamp
-  for (std::size_t s = 0; s < poses.size(); ++s)
-    if (poses[s].stamp_ns) keyframes.emplace_back(*poses[s].stamp_ns, s);
-  std::sort(keyframes.begin(), keyframes.end());
+  const KeyframeStamps keyframes = keyframe_stamps(graph);
   if (keyframes.size() < 2) return report;
 
   const std::regex topics_re(options.topics);
   std::map<std::string, SonarStream> streams;  // by ping topic
-  std::map<std::string, msg::SensorMounting> mountings;
-  std::vector<RangeSample> ranges;
   detect::SonarFeatureExtractor extractor(options.features);
   std::vector<float> pixels;
   std::vector<detect::FeaturePoint> features;
 
-  LogInput input(auv_path);
-  FilteredReader::Callbacks callbacks;
-  callbacks.metadata = [&](const log::Metadata& record) {
-    if (record.name.starts_with(msg::kMountingRecordPrefix)) {
-      const auto m = msg::SensorMounting::from_metadata(record.name, record.metadata);
-      mountings[m.sensor] = m;
-    }
-  };
-  FilteredReader reader(input, {}, true, callbacks);
-  log::MessageView view;
-  auto parse_or_throw = [&](google::protobuf::Message& m) {
-    if (!msg::parse(view, m))
-      throw core::InputError(auv_path, view.offset,
-                             std::string(kStage) + "a " + view.schema->name + " message on " +
-                                 view.channel->topic + " does not parse");
-  };
   ImagingPing ping;
-  while (reader.next(view)) {
-    if (!view.schema || !view.channel) continue;
-    const std::string& topic = view.channel->topic;
-    const std::string_view schema = view.schema->name;
-    if (schema == "auvkit.DvlVelocity") {
-      DvlVelocity dvl;
-      parse_or_throw(dvl);
-      if (dvl.has_altitude_m() && std::isfinite(dvl.altitude_m()) && dvl.altitude_m() > 0)
-        ranges.push_back({dvl.stamp_ns(), dvl.altitude_m(), dvl.sensor()});
-    } else if (schema == "auvkit.ImagingPing" && std::regex_search(topic, topics_re)) {
-      parse_or_throw(ping);
-      SonarStream& stream = streams[topic];
-      if (stream.frames.empty()) stream.frames.resize(poses.size());
-      if (stream.sensor.empty()) stream.sensor = ping.sensor().empty() ? ping.frame_id() : ping.sensor();
-      const std::uint64_t t = ping.stamp_ns();
-      // The keyframe(s) this ping is nearer to than their frame so far.
-      std::vector<std::size_t> slots;
-      auto it = std::lower_bound(keyframes.begin(), keyframes.end(), std::make_pair(t, std::size_t{0}));
-      for (auto c : {it, it == keyframes.begin() ? it : it - 1}) {
-        if (c == keyframes.end()) continue;
-        const double offset = seconds_between(c->first, t);
-        if (offset <= options.max_frame_offset_s && offset < stream.frames[c->second].offset_s)
-          slots.push_back(c->second);
-      }
-      if (slots.empty()) continue;
-      const int rows = static_cast<int>(ping.range_count()), cols = static_cast<int>(ping.beam_count());
-      if (rows == 0 || cols == 0 || ping.beam_angles_rad_size() != cols || !(ping.range_resolution_m() > 0) ||
-          !samples_as_fraction(ping.samples(), 1.0, pixels) ||
-          pixels.size() != static_cast<std::size_t>(rows) * static_cast<std::size_t>(cols))
-        throw core::InputError(auv_path, view.offset,
-                               std::string(kStage) + topic + ": an ImagingPing whose samples do not match " +
-                                   "beam_count x range_count, without beam angles or range resolution");
-      extractor.extract({pixels.data(), rows, cols, cols}, detect::BeamAxis::kColumns, features);
-      for (std::size_t slot : slots) {
-        KeyframeFrame& f = stream.frames[slot];
-        f.stamp_ns = t;
-        f.offset_s = seconds_between(*poses[slot].stamp_ns, t);
-        f.features = features;
-        f.beam_angles_rad.assign(ping.beam_angles_rad().begin(), ping.beam_angles_rad().end());
-        f.start_range_m = ping.start_range_m();
-        f.range_resolution_m = ping.range_resolution_m();
-        f.max_range_m = ping.start_range_m() + (rows - 1) * ping.range_resolution_m();
-        f.vertical_aperture_rad = ping.beam_width_vertical_rad();
-      }
-    }
-  }
-  // A damaged file keeps the frames before the damage; the caller reports the damage (it read the same file).
-  // Log order is not stamp order (median_range searches by stamp).
-  std::stable_sort(ranges.begin(), ranges.end(),
-                   [](const RangeSample& a, const RangeSample& b) { return a.stamp_ns < b.stamp_ns; });
+  const FrontendScan scan = scan_for_frontend(
+      auv_path, kStage, [&](const log::MessageView& view, const ParseMessage& parse_or_throw) {
+        const std::string& topic = view.channel->topic;
+        if (view.schema->name == "auvkit.ImagingPing" && std::regex_search(topic, topics_re)) {
+          parse_or_throw(ping);
+          SonarStream& stream = streams[topic];
+          if (stream.frames.empty()) stream.frames.resize(poses.size());
+          if (stream.sensor.empty()) stream.sensor = ping.sensor().empty() ? ping.frame_id() : ping.sensor();
+          const std::uint64_t t = ping.stamp_ns();
+          // The keyframe(s) this ping is nearer to than their frame so far.
+          std::vector<std::size_t> slots;
+          for (const auto& [slot, offset] : keyframes_near(keyframes, t, options.max_frame_offset_s))
+            if (offset < stream.frames[slot].offset_s) slots.push_back(slot);
+          if (slots.empty()) return;
+          const int rows = static_cast<int>(ping.range_count()), cols = static_cast<int>(ping.beam_count());
+          if (rows == 0 || cols == 0 || ping.beam_angles_rad_size() != cols ||
+              !(ping.range_resolution_m() > 0) || !samples_as_fraction(ping.samples(), 1.0, pixels) ||
+              pixels.size() != static_cast<std::size_t>(rows) * static_cast<std::size_t>(cols))
+            throw core::InputError(auv_path, view.offset,
+                                   std::string(kStage) + topic +
+                                       ": an ImagingPing whose samples do not match " +
+                                       "beam_count x range_count, without beam angles or range resolution");
+          extractor.extract({pixels.data(), rows, cols, cols}, detect::BeamAxis::kColumns, features);
+          for (std::size_t slot : slots) {
+            KeyframeFrame& f = stream.frames[slot];
+            f.stamp_ns = t;
+            f.offset_s = seconds_apart(*poses[slot].stamp_ns, t);
+            f.features = features;
+            f.beam_angles_rad.assign(ping.beam_angles_rad().begin(), ping.beam_angles_rad().end());
+            f.start_range_m = ping.start_range_m();
+            f.range_resolution_m = ping.range_resolution_m();
+            f.max_range_m = ping.start_range_m() + (rows - 1) * ping.range_resolution_m();
+            f.vertical_aperture_rad = ping.beam_width_vertical_rad();
+          }
+        }
+      });
+  const std::vector<DvlRange>& ranges = scan.dvl_ranges;
 
   // Distance travelled along the keyframes, for the prior's drift.
   std::vector<double> travelled(keyframes.size(), 0.0);
@@ -276,13 +222,8 @@ SonarReport add_sonar_constraints(const std::string& auv_path, posegraph::PoseGr
                                           .norm();
 
   for (auto& [topic, stream] : streams) {
-    const auto mount_it = mountings.find(stream.sensor);
-    if (mount_it == mountings.end())
-      throw core::InputError(auv_path, 0,
-                             std::string(kStage) + topic + ": no auvkit.mounting." + stream.sensor +
-                                 " record (the sonar's pose on the vehicle: record it with sonar-decode "
-                                 "--mounting, or run slam-batch mission with --sonar off)");
-    const geo::SensorMounting sonar = mounting_of(mount_it->second);
+    const geo::SensorMounting sonar =
+        mounting_for(scan, auv_path, kStage, topic, stream.sensor, "sonar", "--sonar off");
 
     // Per keyframe index: points on the plane in the keyframe's level frame, and the fan's footprint there.
     std::vector<std::vector<Eigen::Vector2d>> points(keyframes.size());
@@ -299,8 +240,9 @@ SonarReport add_sonar_constraints(const std::string& auv_path, posegraph::PoseGr
           plane = frontend::LocalPlane::seabed(options.altitude_m);
         } else if (const auto r = median_range(ranges, f.stamp_ns, options.range_window_s)) {
           // altitude_m is along the vertical from the DVL; the body origin is the lever arm's z above it.
-          const auto dvl = mountings.find(r->sensor);
-          plane = frontend::LocalPlane::seabed(r->range_m + (dvl != mountings.end() ? dvl->second.z_m : 0.0));
+          const auto dvl = scan.mountings.find(r->sensor);
+          plane = frontend::LocalPlane::seabed(r->range_m +
+                                               (dvl != scan.mountings.end() ? dvl->second.z_m : 0.0));
         }
       } else if (options.standoff_m > 0) {
         plane = frontend::LocalPlane::hull(options.standoff_m);
@@ -398,7 +340,7 @@ SonarReport add_sonar_constraints(const std::string& auv_path, posegraph::PoseGr
       std::vector<std::pair<double, std::size_t>> partners;  // (overlap, keyframe index), later ones only
       for (std::size_t b = a + 1; b < keyframes.size(); ++b) {
         if (points[b].empty() || footprints[b].empty()) continue;
-        if (seconds_between(keyframes[a].first, keyframes[b].first) < options.min_time_separation_s) continue;
+        if (seconds_apart(keyframes[a].first, keyframes[b].first) < options.min_time_separation_s) continue;
         const posegraph::Key ka = poses[keyframes[a].second].id, kb = poses[keyframes[b].second].id;
         if (tried && tried->contains({ka, kb})) continue;
         if (std::abs(geo::wrap_pi(level[b].yaw_rad - level[a].yaw_rad)) > options.max_heading_difference_rad)

@@ -615,6 +615,34 @@ core::ToolSpec mission_spec() {
          .type = OptionType::kString,
          .help = "also write the solved landmarks as CSV (id,x_m,y_m,z_m[,sigma_x_m,sigma_y_m,sigma_z_m])",
          .unit = "FILE"});
+  // A front end's pairing: the k best partners per keyframe, the overlap they need, the time apart, and
+  // the rounds of registering and solving (the camera's and the sonar's options, named by `front`).
+  auto pairing = [&](const std::string& front, int candidates, double min_overlap, double separation_s,
+                     const std::string& overlap, const std::string& overlap_help) {
+    std::ostringstream o;
+    o << min_overlap;
+    t.add({.key = front + "_candidates",
+           .flag = front + "-candidates",
+           .type = OptionType::kInt,
+           .default_value = std::to_string(candidates),
+           .help = "the k partners with the largest predicted " + overlap + " registered per keyframe",
+           .min = 1});
+    t.add({.key = front + "_min_overlap",
+           .flag = front + "-min-overlap",
+           .type = OptionType::kDouble,
+           .default_value = o.str(),
+           .help = overlap_help,
+           .min = 0.0,
+           .max = 1.0});
+    num((front + "_separation").c_str(), (front + "-separation").c_str(), separation_s,
+        "keyframes nearer in time than this are left to the odometry", "s");
+    t.add({.key = front + "_rounds",
+           .flag = front + "-rounds",
+           .type = OptionType::kInt,
+           .default_value = "3",
+           .help = "rounds of proposing, registering and solving (each at the last round's solution)",
+           .min = 1});
+  };
   const CameraFrontendOptions cd;
   t.add({.key = "camera",
          .flag = "camera",
@@ -630,27 +658,8 @@ core::ToolSpec mission_spec() {
          .help = "foxglove.RawImage topics of the cameras (regex, searched; calibration on "
                  "/camera/<name>/calibration)",
          .unit = "REGEX"});
-  t.add({.key = "camera_candidates",
-         .flag = "camera-candidates",
-         .type = OptionType::kInt,
-         .default_value = std::to_string(cd.candidates_per_keyframe),
-         .help = "the k partners with the largest predicted image overlap registered per keyframe",
-         .min = 1});
-  t.add({.key = "camera_min_overlap",
-         .flag = "camera-min-overlap",
-         .type = OptionType::kDouble,
-         .default_value = "0.3",
-         .help = "predicted image overlap a pair needs to be registered (fraction of the image)",
-         .min = 0.0,
-         .max = 1.0});
-  num("camera_separation", "camera-separation", cd.min_time_separation_s,
-      "keyframes nearer in time than this are left to the odometry", "s");
-  t.add({.key = "camera_rounds",
-         .flag = "camera-rounds",
-         .type = OptionType::kInt,
-         .default_value = "3",
-         .help = "rounds of proposing, registering and solving (each at the last round's solution)",
-         .min = 1});
+  pairing("camera", cd.candidates_per_keyframe, cd.min_predicted_overlap, cd.min_time_separation_s,
+          "image overlap", "predicted image overlap a pair needs to be registered (fraction of the image)");
   const SonarFrontendOptions sd;
   t.add({.key = "sonar",
          .flag = "sonar",
@@ -673,28 +682,10 @@ core::ToolSpec mission_spec() {
              "where the sonar returns lie: seabed (at the DVL's altitude below the vehicle) or hull (at the "
              "DVL's range above it)",
          .choices = {"seabed", "hull"}});
-  t.add({.key = "sonar_candidates",
-         .flag = "sonar-candidates",
-         .type = OptionType::kInt,
-         .default_value = std::to_string(sd.candidates_per_keyframe),
-         .help = "the k partners with the largest predicted fan overlap registered per keyframe",
-         .min = 1});
-  t.add({.key = "sonar_min_overlap",
-         .flag = "sonar-min-overlap",
-         .type = OptionType::kDouble,
-         .default_value = "0.3",
-         .help = "predicted overlap of two fans on the plane a pair needs to be registered (fraction of the "
-                 "smaller fan)",
-         .min = 0.0,
-         .max = 1.0});
-  num("sonar_separation", "sonar-separation", sd.min_time_separation_s,
-      "keyframes nearer in time than this are left to the odometry", "s");
-  t.add({.key = "sonar_rounds",
-         .flag = "sonar-rounds",
-         .type = OptionType::kInt,
-         .default_value = "3",
-         .help = "rounds of proposing, registering and solving (each at the last round's solution)",
-         .min = 1});
+  pairing("sonar", sd.candidates_per_keyframe, sd.min_predicted_overlap, sd.min_time_separation_s,
+          "fan overlap",
+          "predicted overlap of two fans on the plane a pair needs to be registered (fraction of the smaller "
+          "fan)");
   t.add({.key = "max_iterations",
          .flag = "max-iterations",
          .type = OptionType::kInt,
